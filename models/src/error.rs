@@ -1,0 +1,82 @@
+//! The one error type of the model crate.
+
+use thiserror::Error;
+
+/// What can go wrong when building or running a model: bad parameters, bad files, bad
+/// settings. A simulation that runs is never an error, whatever it shows.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ModelError {
+    /// A parameter has a value the model cannot use.
+    #[error("{name} = {value}: {reason}")]
+    InvalidParameter {
+        /// The parameter's name as in `MODEL.md`.
+        name: String,
+        /// The rejected value.
+        value: f64,
+        /// Why it is rejected.
+        reason: String,
+    },
+    /// A parameter error found in a file.
+    #[error("{file}: {source}")]
+    InFile {
+        /// The file's path.
+        file: String,
+        /// The error inside it.
+        source: Box<ModelError>,
+    },
+    /// A TOML file that does not parse into the expected shape.
+    #[error("{file}{}: {message}", line.map(|l| format!(", line {l}")).unwrap_or_default())]
+    Toml {
+        /// The file's path.
+        file: String,
+        /// The parser's message, on one line.
+        message: String,
+        /// The line of the offending key or value, where known.
+        line: Option<usize>,
+    },
+    /// A file that cannot be read.
+    #[error("{file}: {message}")]
+    Io {
+        /// The file's path.
+        file: String,
+        /// The system's message.
+        message: String,
+    },
+    /// A data file with a bad row or column.
+    #[error("{file}, line {line}{}: {message}", column.as_ref().map(|c| format!(", column {c}")).unwrap_or_default())]
+    Data {
+        /// The file's path.
+        file: String,
+        /// 1-based line number.
+        line: usize,
+        /// The column's name, where one is at fault.
+        column: Option<String>,
+        /// What is wrong.
+        message: String,
+    },
+    /// A setting (step sizes, durations, windows) that cannot work.
+    #[error("{name}: {reason}")]
+    InvalidSetting {
+        /// The setting's name.
+        name: String,
+        /// Why it is rejected.
+        reason: String,
+    },
+}
+
+impl ModelError {
+    /// Attach the file in which this error was found.
+    pub fn in_file(self, file: &str) -> Self {
+        ModelError::InFile {
+            file: file.to_owned(),
+            source: Box::new(self),
+        }
+    }
+
+    pub(crate) fn setting(name: &str, reason: impl Into<String>) -> Self {
+        ModelError::InvalidSetting {
+            name: name.to_owned(),
+            reason: reason.into(),
+        }
+    }
+}

@@ -1,0 +1,266 @@
+//! The plant: arm dynamics (3) with friction, time-varying mass uncertainty (56)–(60) and a
+//! payload, as a first-order system `ẋ = f(t, x, τ)` for the integrator.
+
+use nalgebra::{SVector, Vector2};
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::InertiaConstants;
+use crate::error::ModelError;
+use crate::friction::{friction_torque, FrictionModel, SignFunction};
+use crate::params::RobotParams;
+
+/// Time-varying mass error `Δm(t) = A sin(ω t)`, (59)–(60).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MassUncertainty {
+    /// Amplitude of `Δm1` (kg).
+    pub dm1: f64,
+    /// Amplitude of `Δm2` (kg).
+    pub dm2: f64,
+    /// Amplitude of `Δm4` (kg).
+    pub dm4: f64,
+    /// Angular frequency ω (rad/s).
+    pub omega: f64,
+}
+
+impl Default for MassUncertainty {
+    /// The paper's: `Δm1 = Δm2 = 0.05 sin t`, `Δm4 = 0.3 sin t`.
+    fn default() -> Self {
+        Self {
+            dm1: 0.05,
+            dm2: 0.05,
+            dm4: 0.3,
+            omega: 1.0,
+        }
+    }
+}
+
+impl MassUncertainty {
+    /// No uncertainty: the plant's masses are the nominal ones.
+    pub const NONE: MassUncertainty = MassUncertainty {
+        dm1: 0.0,
+        dm2: 0.0,
+        dm4: 0.0,
+        omega: 0.0,
+    };
+}
+
+/// Plant state `x = [θ1, θ2, θ̇1, θ̇2, a_f1, a_f2]`: angles (rad), velocities (rad/s) and the
+/// filtered accelerations (rad/s²) that the Gaussian friction term reads.
+pub type State = SVector<f64, 6>;
+
+/// Build a state from angles and velocities, with the filtered acceleration at rest.
+pub fn state(q: Vector2<f64>, dq: Vector2<f64>) -> State {
+    State::from([q[0], q[1], dq[0], dq[1], 0.0, 0.0])
+}
+
+/// Angles of a state (rad).
+pub fn angles(x: &State) -> Vector2<f64> {
+    Vector2::new(x[0], x[1])
+}
+
+/// Velocities of a state (rad/s).
+pub fn velocities(x: &State) -> Vector2<f64> {
+    Vector2::new(x[2], x[3])
+}
+
+/// Filtered accelerations of a state (rad/s²).
+pub fn filtered_accelerations(x: &State) -> Vector2<f64> {
+    Vector2::new(x[4], x[5])
+}
+
+/// The simulated arm: its true parameters and the effects acting on it.
+///
+/// The friction's Gaussian term depends on the acceleration, which makes `M q̈ + F(q̇, q̈)
+/// = τ` an implicit equation with no unique solution near `q̈ = 0` (MODEL.md section 1).
+/// The plant breaks the loop with a first-order filtered acceleration `a_f`,
+/// `ȧ_f = (q̈ − a_f)/τ_a`, kept as a state: friction reads `a_f`, not `q̈`. This is what a
+/// drive that estimates acceleration does, and it makes the trajectory converge as the
+/// step shrinks.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Plant {
+    /// Nominal geometry, masses and friction.
+    pub robot: RobotParams,
+    /// Friction law acting on the joints.
+    pub friction: FrictionModel,
+    /// Sign function used by the friction law.
+    pub sign: SignFunction,
+    /// Time-varying mass error added to the nominal masses.
+    pub uncertainty: MassUncertainty,
+    /// Payload added to `m4` (kg), unknown to the controller.
+    pub payload: f64,
+    /// Time constant `τ_a` of the acceleration filter (s).
+    pub accel_filter_tau: f64,
+}
+
+impl Default for Plant {
+    fn default() -> Self {
+        Self {
+            robot: RobotParams::default(),
+            friction: FrictionModel::StribeckGaussian,
+            sign: SignFunction::default(),
+            uncertainty: MassUncertainty::default(),
+            payload: 0.0,
+            accel_filter_tau: 5e-3,
+        }
+    }
+}
+
+impl Plant {
+    /// Check the plant's settings; the error names the offending field.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        self.robot.validate()?;
+        let bad = |name: &str, value: f64, reason: &str| ModelError::InvalidParameter {
+            name: name.to_owned(),
+            value,
+            reason: reason.to_owned(),
+        };
+        if !(self.payload.is_finite() && self.payload >= 0.0) {
+            return Err(bad("payload", self.payload, "must be zero or positive"));
+        }
+        if !(self.accel_filter_tau.is_finite() && self.accel_filter_tau > 0.0) {
+            return Err(bad(
+                "accel_filter_tau",
+                self.accel_filter_tau,
+                "must be positive",
+            ));
+        }
+        if let SignFunction::Smooth { epsilon } = self.sign {
+            if !(epsilon.is_finite() && epsilon > 0.0) {
+                return Err(bad("epsilon", epsilon, "must be positive"));
+            }
+        }
+        let u = &self.uncertainty;
+        for (name, amp, nominal) in [
+            ("dm1", u.dm1, self.robot.m1),
+            ("dm2", u.dm2, self.robot.m2),
+            ("dm4", u.dm4, self.robot.m4),
+        ] {
+            if !(amp.is_finite() && amp >= 0.0 && amp < nominal) {
+                return Err(bad(
+                    name,
+                    amp,
+                    "must be zero or positive and below the nominal mass",
+                ));
+            }
+        }
+        if !u.omega.is_finite() {
+            return Err(bad("omega", u.omega, "must be finite"));
+        }
+        Ok(())
+    }
+
+    /// True masses `(m1, m2, m4)` at time `t` (kg): nominal plus `Δm(t)` plus payload.
+    #[inline]
+    pub fn masses(&self, t: f64) -> (f64, f64, f64) {
+        let u = &self.uncertainty;
+        let s = (u.omega * t).sin();
+        (
+            self.robot.m1 + u.dm1 * s,
+            self.robot.m2 + u.dm2 * s,
+            self.robot.m4 + u.dm4 * s + self.payload,
+        )
+    }
+
+    /// Smallest and largest masses over time: the range the uncertainty sweeps.
+    pub fn mass_range(&self) -> ((f64, f64, f64), (f64, f64, f64)) {
+        let (r, u) = (&self.robot, &self.uncertainty);
+        (
+            (r.m1 - u.dm1, r.m2 - u.dm2, r.m4 - u.dm4 + self.payload),
+            (r.m1 + u.dm1, r.m2 + u.dm2, r.m4 + u.dm4 + self.payload),
+        )
+    }
+
+    /// `M`, `C` constants of the true arm at time `t`.
+    #[inline]
+    pub fn inertia_constants(&self, t: f64) -> InertiaConstants {
+        let (m1, m2, m4) = self.masses(t);
+        InertiaConstants::new(&self.robot, m1, m2, m4)
+    }
+
+    /// Friction torque (N·m) at velocity `dq` and filtered acceleration `af`.
+    #[inline]
+    pub fn friction_torque(&self, dq: &Vector2<f64>, af: &Vector2<f64>) -> Vector2<f64> {
+        friction_torque(self.friction, &self.robot.friction, self.sign, dq, af)
+    }
+
+    /// Joint accelerations `q̈ = M⁻¹ (τ − C q̇ − F)` (rad/s²).
+    #[inline]
+    pub fn acceleration(&self, t: f64, x: &State, tau: &Vector2<f64>) -> Vector2<f64> {
+        let k = self.inertia_constants(t);
+        let (q2, dq, af) = (x[1], velocities(x), filtered_accelerations(x));
+        let rhs = tau - k.coriolis_matrix(q2, &dq) * dq - self.friction_torque(&dq, &af);
+        // M is symmetric positive definite (validated), so the 2×2 inverse exists.
+        let m = k.inertia_matrix(q2);
+        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        Vector2::new(
+            (m[(1, 1)] * rhs[0] - m[(0, 1)] * rhs[1]) / det,
+            (m[(0, 0)] * rhs[1] - m[(1, 0)] * rhs[0]) / det,
+        )
+    }
+
+    /// State derivative `ẋ = f(t, x, τ)`.
+    #[inline]
+    pub fn derivative(&self, t: f64, x: &State, tau: &Vector2<f64>) -> State {
+        let ddq = self.acceleration(t, x, tau);
+        let k = 1.0 / self.accel_filter_tau;
+        State::from([
+            x[2],
+            x[3],
+            ddq[0],
+            ddq[1],
+            (ddq[0] - x[4]) * k,
+            (ddq[1] - x[5]) * k,
+        ])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn masses_follow_the_paper_uncertainty_and_payload() {
+        let p = Plant {
+            payload: 1.0,
+            ..Plant::default()
+        };
+        let t = std::f64::consts::FRAC_PI_2;
+        let (m1, m2, m4) = p.masses(t);
+        assert!((m1 - 0.55).abs() < 1e-12 && (m2 - 0.55).abs() < 1e-12);
+        assert!((m4 - 4.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn invalid_settings_name_the_field() {
+        let p = Plant {
+            payload: -0.5,
+            ..Plant::default()
+        };
+        assert!(p.validate().unwrap_err().to_string().contains("payload"));
+        let p = Plant {
+            accel_filter_tau: 0.0,
+            ..Plant::default()
+        };
+        assert!(p
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("accel_filter_tau"));
+    }
+
+    #[test]
+    fn without_friction_and_torque_acceleration_is_pure_coriolis() {
+        let p = Plant {
+            friction: FrictionModel::None,
+            uncertainty: MassUncertainty::NONE,
+            ..Plant::default()
+        };
+        let x = state(Vector2::new(0.3, 1.1), Vector2::new(0.7, -0.4));
+        let ddq = p.acceleration(0.0, &x, &Vector2::zeros());
+        let k = p.inertia_constants(0.0);
+        let residual = k.inertia_matrix(1.1) * ddq + k.coriolis_matrix(1.1, &velocities(&x)) * velocities(&x);
+        assert!(residual.norm() < 1e-12);
+    }
+}

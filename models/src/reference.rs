@@ -1,0 +1,386 @@
+//! Reference trajectories `θd(t)` with their first two derivatives: step (52), sinusoid
+//! (53), a finite Fourier series (for excitation) and replay of a CSV trajectory.
+
+use std::path::Path;
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use crate::error::ModelError;
+
+/// Desired angles (rad), velocities (rad/s) and accelerations (rad/s²) at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReferenceSample {
+    /// `θd`.
+    pub q: Vector2<f64>,
+    /// `θ̇d`.
+    pub dq: Vector2<f64>,
+    /// `θ̈d`.
+    pub ddq: Vector2<f64>,
+}
+
+/// A desired trajectory.
+pub trait Reference {
+    /// The reference at time `t` (s).
+    fn sample(&self, t: f64) -> ReferenceSample;
+}
+
+/// A step to `target` at time `start`, from `initial` before it (52).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Step {
+    /// Angles before the step (rad).
+    pub initial: Vector2<f64>,
+    /// Angles from `start` on (rad).
+    pub target: Vector2<f64>,
+    /// Time of the step (s).
+    pub start: f64,
+}
+
+impl Default for Step {
+    /// The paper's step: 10° on both joints at `t = 0`, from rest at 0.
+    fn default() -> Self {
+        let ten_degrees = std::f64::consts::PI / 18.0;
+        Self {
+            initial: Vector2::zeros(),
+            target: Vector2::repeat(ten_degrees),
+            start: 0.0,
+        }
+    }
+}
+
+impl Reference for Step {
+    fn sample(&self, t: f64) -> ReferenceSample {
+        ReferenceSample {
+            q: if t >= self.start {
+                self.target
+            } else {
+                self.initial
+            },
+            ..ReferenceSample::default()
+        }
+    }
+}
+
+/// `θd,i = offset_i + amplitude_i sin(ω_i t + phase_i)` (53).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sinusoid {
+    /// Amplitude (rad).
+    pub amplitude: Vector2<f64>,
+    /// Angular frequency (rad/s).
+    pub omega: Vector2<f64>,
+    /// Phase (rad).
+    pub phase: Vector2<f64>,
+    /// Offset (rad).
+    pub offset: Vector2<f64>,
+}
+
+impl Default for Sinusoid {
+    /// The paper's sinusoid: `(π/6) sin t` on both joints.
+    fn default() -> Self {
+        Self {
+            amplitude: Vector2::repeat(std::f64::consts::FRAC_PI_6),
+            omega: Vector2::repeat(1.0),
+            phase: Vector2::zeros(),
+            offset: Vector2::zeros(),
+        }
+    }
+}
+
+impl Reference for Sinusoid {
+    fn sample(&self, t: f64) -> ReferenceSample {
+        let mut r = ReferenceSample::default();
+        for i in 0..2 {
+            let (a, w) = (self.amplitude[i], self.omega[i]);
+            let (s, c) = (w * t + self.phase[i]).sin_cos();
+            r.q[i] = self.offset[i] + a * s;
+            r.dq[i] = a * w * c;
+            r.ddq[i] = -a * w * w * s;
+        }
+        r
+    }
+}
+
+/// A finite Fourier series per joint, the excitation form of Swevers et al.:
+/// `θd,i(t) = q0_i + Σ_k [a_ik/(k ωf) sin(k ωf t) − b_ik/(k ωf) cos(k ωf t)]`, k = 1..N.
+/// Its velocity is `Σ_k [a_ik cos(k ωf t) + b_ik sin(k ωf t)]`, so `a` and `b` are in rad/s.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FourierSeries {
+    /// Base angular frequency ωf (rad/s).
+    pub base_omega: f64,
+    /// Offsets `q0` (rad).
+    pub offset: Vector2<f64>,
+    /// Sine coefficients `a_ik` (rad/s), one list per joint.
+    pub a: [Vec<f64>; 2],
+    /// Cosine coefficients `b_ik` (rad/s), one list per joint.
+    pub b: [Vec<f64>; 2],
+}
+
+impl FourierSeries {
+    /// Check that the series is well formed.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if !(self.base_omega.is_finite() && self.base_omega > 0.0) {
+            return Err(ModelError::setting("base_omega", "must be positive"));
+        }
+        for i in 0..2 {
+            if self.a[i].len() != self.b[i].len() {
+                return Err(ModelError::setting(
+                    "a, b",
+                    format!("joint {}: as many sine as cosine coefficients needed", i + 1),
+                ));
+            }
+            if self.a[i].iter().chain(&self.b[i]).any(|v| !v.is_finite()) {
+                return Err(ModelError::setting("a, b", "coefficients must be finite"));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Reference for FourierSeries {
+    fn sample(&self, t: f64) -> ReferenceSample {
+        let mut r = ReferenceSample {
+            q: self.offset,
+            ..ReferenceSample::default()
+        };
+        let wf = self.base_omega;
+        for i in 0..2 {
+            for (k, (a, b)) in self.a[i].iter().zip(&self.b[i]).enumerate() {
+                let w = wf * (k + 1) as f64;
+                let (s, c) = (w * t).sin_cos();
+                r.q[i] += (a * s - b * c) / w;
+                r.dq[i] += a * c + b * s;
+                r.ddq[i] += w * (-a * s + b * c);
+            }
+        }
+        r
+    }
+}
+
+/// Replay of a sampled trajectory through a natural cubic spline per joint, so that the
+/// velocity and acceleration are continuous. Before the first and after the last sample the
+/// trajectory holds its end value, at rest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TabulatedTrajectory {
+    time: Vec<f64>,
+    splines: [CubicSpline; 2],
+}
+
+impl TabulatedTrajectory {
+    /// Build from samples; `time` must be strictly increasing, with at least 2 samples.
+    pub fn new(time: Vec<f64>, q1: Vec<f64>, q2: Vec<f64>) -> Result<Self, ModelError> {
+        if time.len() < 2 {
+            return Err(ModelError::setting("trajectory", "needs at least 2 samples"));
+        }
+        if time.windows(2).any(|w| !(w[1] > w[0])) {
+            return Err(ModelError::setting(
+                "trajectory",
+                "time must be strictly increasing",
+            ));
+        }
+        let splines = [
+            CubicSpline::natural(&time, &q1),
+            CubicSpline::natural(&time, &q2),
+        ];
+        Ok(Self { time, splines })
+    }
+
+    /// Read a CSV with a header containing `time`, `qd1`, `qd2` (s, rad); other columns are
+    /// ignored. Errors name the file, line and column.
+    pub fn from_csv(path: &Path) -> Result<Self, ModelError> {
+        let file = path.display().to_string();
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_path(path)
+            .map_err(|e| ModelError::Io {
+                file: file.clone(),
+                message: e.to_string(),
+            })?;
+        let headers = reader
+            .headers()
+            .map_err(|e| data_error(&file, 1, None, e.to_string()))?
+            .clone();
+        let column = |name: &str| {
+            headers
+                .iter()
+                .position(|h| h == name)
+                .ok_or_else(|| data_error(&file, 1, Some(name), "missing column".to_owned()))
+        };
+        let cols = [column("time")?, column("qd1")?, column("qd2")?];
+        let names = ["time", "qd1", "qd2"];
+        let mut data: [Vec<f64>; 3] = Default::default();
+        for (row, record) in reader.records().enumerate() {
+            let line = row + 2;
+            let record = record.map_err(|e| data_error(&file, line, None, e.to_string()))?;
+            for k in 0..3 {
+                let cell = record.get(cols[k]).unwrap_or("");
+                let value: f64 = cell.parse().map_err(|_| {
+                    data_error(&file, line, Some(names[k]), format!("not a number: {cell:?}"))
+                })?;
+                if !value.is_finite() {
+                    return Err(data_error(
+                        &file,
+                        line,
+                        Some(names[k]),
+                        format!("not finite: {cell}"),
+                    ));
+                }
+                if k == 0 && data[0].last().is_some_and(|&t| value <= t) {
+                    return Err(data_error(
+                        &file,
+                        line,
+                        Some("time"),
+                        "time must be strictly increasing".to_owned(),
+                    ));
+                }
+                data[k].push(value);
+            }
+        }
+        let [time, q1, q2] = data;
+        Self::new(time, q1, q2).map_err(|e| e.in_file(&file))
+    }
+
+    /// First and last sample time (s).
+    pub fn span(&self) -> (f64, f64) {
+        (self.time[0], self.time[self.time.len() - 1])
+    }
+}
+
+fn data_error(file: &str, line: usize, column: Option<&str>, message: String) -> ModelError {
+    ModelError::Data {
+        file: file.to_owned(),
+        line,
+        column: column.map(str::to_owned),
+        message,
+    }
+}
+
+impl Reference for TabulatedTrajectory {
+    fn sample(&self, t: f64) -> ReferenceSample {
+        let mut r = ReferenceSample::default();
+        for i in 0..2 {
+            let (q, dq, ddq) = self.splines[i].eval(&self.time, t);
+            r.q[i] = q;
+            r.dq[i] = dq;
+            r.ddq[i] = ddq;
+        }
+        r
+    }
+}
+
+/// Natural cubic spline: values `y` and second derivatives `m` at the knots.
+#[derive(Debug, Clone, PartialEq)]
+struct CubicSpline {
+    y: Vec<f64>,
+    m: Vec<f64>,
+}
+
+impl CubicSpline {
+    fn natural(x: &[f64], y: &[f64]) -> Self {
+        let n = x.len();
+        let mut m = vec![0.0; n];
+        if n > 2 {
+            // Tridiagonal system for the interior second derivatives (Thomas algorithm).
+            let mut diag = vec![0.0; n];
+            let mut rhs = vec![0.0; n];
+            let mut upper = vec![0.0; n];
+            for i in 1..n - 1 {
+                let (h0, h1) = (x[i] - x[i - 1], x[i + 1] - x[i]);
+                diag[i] = 2.0 * (h0 + h1);
+                upper[i] = h1;
+                rhs[i] = 6.0 * ((y[i + 1] - y[i]) / h1 - (y[i] - y[i - 1]) / h0);
+                if i > 1 {
+                    let w = h0 / diag[i - 1];
+                    diag[i] -= w * upper[i - 1];
+                    rhs[i] -= w * rhs[i - 1];
+                }
+            }
+            for i in (1..n - 1).rev() {
+                m[i] = (rhs[i] - upper[i] * m[i + 1]) / diag[i];
+            }
+        }
+        Self { y: y.to_vec(), m }
+    }
+
+    fn eval(&self, x: &[f64], t: f64) -> (f64, f64, f64) {
+        let n = x.len();
+        if t <= x[0] {
+            return (self.y[0], 0.0, 0.0);
+        }
+        if t >= x[n - 1] {
+            return (self.y[n - 1], 0.0, 0.0);
+        }
+        let i = x.partition_point(|&xi| xi <= t) - 1;
+        let h = x[i + 1] - x[i];
+        let (a, b) = ((x[i + 1] - t) / h, (t - x[i]) / h);
+        let (m0, m1, y0, y1) = (self.m[i], self.m[i + 1], self.y[i], self.y[i + 1]);
+        let q = a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
+        let dq = (y1 - y0) / h + ((1.0 - 3.0 * a * a) * m0 + (3.0 * b * b - 1.0) * m1) * h / 6.0;
+        let ddq = a * m0 + b * m1;
+        (q, dq, ddq)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn finite_difference_check(r: &dyn Reference, t: f64, tol: f64) {
+        let h = 1e-5;
+        let (a, b, c) = (r.sample(t - h), r.sample(t), r.sample(t + h));
+        let dq = (c.q - a.q) / (2.0 * h);
+        let ddq = (c.dq - a.dq) / (2.0 * h);
+        assert!((dq - b.dq).norm() < tol, "dq {dq} vs {}", b.dq);
+        assert!((ddq - b.ddq).norm() < tol, "ddq {ddq} vs {}", b.ddq);
+    }
+
+    #[test]
+    fn sinusoid_derivatives_are_consistent() {
+        finite_difference_check(&Sinusoid::default(), 0.7, 1e-7);
+        let s = Sinusoid::default().sample(std::f64::consts::FRAC_PI_2);
+        assert!((s.q[0] - std::f64::consts::FRAC_PI_6).abs() < 1e-15);
+    }
+
+    #[test]
+    fn fourier_derivatives_are_consistent() {
+        let f = FourierSeries {
+            base_omega: 0.6,
+            offset: Vector2::new(0.1, -0.2),
+            a: [vec![0.3, -0.1, 0.05], vec![0.2, 0.0, 0.1]],
+            b: [vec![0.0, 0.2, -0.05], vec![-0.1, 0.3, 0.0]],
+        };
+        f.validate().unwrap();
+        finite_difference_check(&f, 1.3, 1e-7);
+    }
+
+    #[test]
+    fn step_holds_initial_then_target() {
+        let s = Step {
+            start: 1.0,
+            ..Step::default()
+        };
+        assert_eq!(s.sample(0.5).q, Vector2::zeros());
+        assert_eq!(s.sample(1.0).q, Step::default().target);
+    }
+
+    #[test]
+    fn spline_reproduces_a_smooth_signal() {
+        let t: Vec<f64> = (0..=400).map(|k| k as f64 * 0.01).collect();
+        let q1: Vec<f64> = t.iter().map(|t| t.sin()).collect();
+        let q2: Vec<f64> = t.iter().map(|t| 0.5 * (2.0 * t).cos()).collect();
+        let traj = TabulatedTrajectory::new(t, q1, q2).unwrap();
+        let s = traj.sample(2.005);
+        assert!((s.q[0] - 2.005_f64.sin()).abs() < 1e-8);
+        assert!((s.dq[0] - 2.005_f64.cos()).abs() < 1e-5);
+        assert!((s.ddq[1] + 2.0 * (4.01_f64).cos()).abs() < 1e-3);
+        finite_difference_check(&traj, 1.234, 1e-4);
+    }
+
+    #[test]
+    fn spline_rejects_time_going_back() {
+        let e = TabulatedTrajectory::new(vec![0.0, 1.0, 1.0], vec![0.0; 3], vec![0.0; 3]);
+        assert!(e.is_err());
+    }
+}

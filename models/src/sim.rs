@@ -1,0 +1,318 @@
+//! Fixed-step integration of the plant (classic RK4) under a zero-order-hold controller, and
+//! the recorded trajectory.
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use crate::control::{ControlInput, Controller};
+use crate::error::ModelError;
+use crate::plant::{angles, filtered_accelerations, velocities, Plant, State};
+use crate::reference::Reference;
+
+/// Step sizes of a closed-loop simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StepSettings {
+    /// Control period: the controller samples and holds its torque this long (s).
+    pub control_period: f64,
+    /// RK4 step inside a control period (s); must divide the control period.
+    pub substep: f64,
+}
+
+impl Default for StepSettings {
+    /// 1 ms control period, 0.1 ms RK4 steps.
+    fn default() -> Self {
+        Self {
+            control_period: 1e-3,
+            substep: 1e-4,
+        }
+    }
+}
+
+impl StepSettings {
+    /// Number of RK4 steps per control period; an error unless the substep divides the
+    /// control period (to 1e-9 relative).
+    pub fn substeps(&self) -> Result<usize, ModelError> {
+        if !(self.control_period.is_finite() && self.control_period > 0.0) {
+            return Err(ModelError::setting("control_period", "must be positive"));
+        }
+        if !(self.substep.is_finite() && self.substep > 0.0) {
+            return Err(ModelError::setting("substep", "must be positive"));
+        }
+        let ratio = self.control_period / self.substep;
+        let n = ratio.round();
+        if n < 1.0 || (ratio - n).abs() > 1e-9 * ratio {
+            return Err(ModelError::setting(
+                "substep",
+                format!(
+                    "{} s does not divide the control period {} s",
+                    self.substep, self.control_period
+                ),
+            ));
+        }
+        Ok(n as usize)
+    }
+}
+
+/// One classic fourth-order Runge–Kutta step of `h` seconds with the torque held.
+#[inline]
+pub fn rk4_step(plant: &Plant, t: f64, x: &State, tau: &Vector2<f64>, h: f64) -> State {
+    let k1 = plant.derivative(t, x, tau);
+    let k2 = plant.derivative(t + 0.5 * h, &(x + k1 * (0.5 * h)), tau);
+    let k3 = plant.derivative(t + 0.5 * h, &(x + k2 * (0.5 * h)), tau);
+    let k4 = plant.derivative(t + h, &(x + k3 * h), tau);
+    x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+}
+
+/// Integrate the plant from `t` over `n` RK4 steps of `h` with the torque held; returns
+/// the final state.
+pub fn integrate(plant: &Plant, t: f64, x: &State, tau: &Vector2<f64>, h: f64, n: usize) -> State {
+    let mut x = *x;
+    for k in 0..n {
+        x = rk4_step(plant, t + k as f64 * h, &x, tau, h);
+    }
+    x
+}
+
+/// One recorded control instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time (s).
+    pub t: f64,
+    /// Plant state at `t`.
+    pub x: State,
+    /// What the controller saw.
+    pub input: ControlInput,
+    /// Torque applied from `t` to the next sample (N·m).
+    pub tau: Vector2<f64>,
+}
+
+impl Sample {
+    /// Tracking error `e = θ − θd` (rad).
+    pub fn error(&self) -> Vector2<f64> {
+        self.input.error()
+    }
+}
+
+/// A closed-loop run, one sample per control period.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trajectory {
+    /// The samples, from `t = 0` to the end time inclusive.
+    pub samples: Vec<Sample>,
+}
+
+/// The CSV header of a trajectory file.
+pub const TRAJECTORY_HEADER: [&str; 9] =
+    ["time", "q1", "q2", "dq1", "dq2", "qd1", "qd2", "tau1", "tau2"];
+
+impl Trajectory {
+    /// Write as CSV with [`TRAJECTORY_HEADER`], SI units, one row per control period.
+    pub fn write_csv<W: std::io::Write>(&self, out: W) -> Result<(), csv::Error> {
+        let mut w = csv::Writer::from_writer(out);
+        w.write_record(TRAJECTORY_HEADER)?;
+        for s in &self.samples {
+            let q = angles(&s.x);
+            let dq = velocities(&s.x);
+            let r = s.input.reference.q;
+            w.write_record(
+                [s.t, q[0], q[1], dq[0], dq[1], r[0], r[1], s.tau[0], s.tau[1]]
+                    .iter()
+                    .map(|v| format!("{v:e}")),
+            )?;
+        }
+        w.flush()?;
+        Ok(())
+    }
+
+    /// Times of the samples (s).
+    pub fn times(&self) -> Vec<f64> {
+        self.samples.iter().map(|s| s.t).collect()
+    }
+
+    /// Tracking errors of joint `i` (rad).
+    pub fn errors(&self, i: usize) -> Vec<f64> {
+        self.samples.iter().map(|s| s.error()[i]).collect()
+    }
+}
+
+/// Run the closed loop for `duration` seconds from state `x0`.
+///
+/// At each control instant `t_k = k T` the controller reads the exact plant state and the
+/// reference, its torque is held over `[t_k, t_k + T)` while RK4 integrates the plant, and
+/// then the controller's state advances by `T`. The last sample, at the end time, records
+/// the torque the controller would apply next.
+pub fn simulate<C: Controller + ?Sized, R: Reference + ?Sized>(
+    plant: &Plant,
+    controller: &mut C,
+    reference: &R,
+    steps: StepSettings,
+    x0: State,
+    duration: f64,
+) -> Result<Trajectory, ModelError> {
+    simulate_with_progress(plant, controller, reference, steps, x0, duration, |_| {})
+}
+
+/// [`simulate`], calling `progress` with the fraction done about a hundred times.
+pub fn simulate_with_progress<C: Controller + ?Sized, R: Reference + ?Sized>(
+    plant: &Plant,
+    controller: &mut C,
+    reference: &R,
+    steps: StepSettings,
+    x0: State,
+    duration: f64,
+    mut progress: impl FnMut(f64),
+) -> Result<Trajectory, ModelError> {
+    plant.validate()?;
+    let n_sub = steps.substeps()?;
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(ModelError::setting(
+            "duration",
+            format!("must be positive, got {duration}"),
+        ));
+    }
+    let period = steps.control_period;
+    let h = period / n_sub as f64;
+    let n = (duration / period).round() as usize;
+    let mut samples = Vec::with_capacity(n + 1);
+    let mut x = x0;
+    let report_every = (n / 100).max(1);
+    for k in 0..=n {
+        let t = k as f64 * period;
+        let input = ControlInput {
+            q: angles(&x),
+            dq: velocities(&x),
+            reference: reference.sample(t),
+        };
+        let tau = controller.torque(&input);
+        samples.push(Sample { t, x, input, tau });
+        if k == n {
+            break;
+        }
+        x = integrate(plant, t, &x, &tau, h, n_sub);
+        controller.advance(&input, period);
+        if k % report_every == 0 {
+            progress(k as f64 / n as f64);
+        }
+    }
+    progress(1.0);
+    Ok(Trajectory { samples })
+}
+
+/// The plant's friction torque along a recorded sample (N·m), for reports.
+pub fn friction_at(plant: &Plant, s: &Sample) -> Vector2<f64> {
+    plant.friction_torque(&velocities(&s.x), &filtered_accelerations(&s.x))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::{ControlLaw, ControlLawKind, NominalModel};
+    use crate::dynamics::kinetic_energy;
+    use crate::friction::FrictionModel;
+    use crate::plant::{state, MassUncertainty};
+    use crate::reference::{Sinusoid, Step};
+
+    #[test]
+    fn substep_must_divide_the_period() {
+        let bad = StepSettings {
+            control_period: 1e-3,
+            substep: 3e-4,
+        };
+        assert!(bad.substeps().unwrap_err().to_string().contains("substep"));
+        assert_eq!(StepSettings::default().substeps().unwrap(), 10);
+    }
+
+    #[test]
+    fn energy_is_conserved_without_friction_and_torque() {
+        let plant = Plant {
+            friction: FrictionModel::None,
+            uncertainty: MassUncertainty::NONE,
+            ..Plant::default()
+        };
+        let k = plant.inertia_constants(0.0);
+        let mut x = state(Vector2::new(0.1, 0.4), Vector2::new(2.0, -3.0));
+        let e0 = kinetic_energy(&k, &angles(&x), &velocities(&x));
+        let mut drift: f64 = 0.0;
+        for step in 0..10_000 {
+            x = rk4_step(&plant, step as f64 * 1e-4, &x, &Vector2::zeros(), 1e-4);
+            let e = kinetic_energy(&k, &angles(&x), &velocities(&x));
+            drift = drift.max((e - e0).abs() / e0);
+        }
+        assert!(drift < 1e-9, "relative energy drift {drift}");
+        // The arm did move: θ2 went through several radians.
+        assert!((x[1] - 0.4).abs() > 1.0);
+    }
+
+    fn sine_run(substep: f64, kind: ControlLawKind) -> Trajectory {
+        let plant = Plant::default();
+        let mut c = ControlLaw::paper(kind, NominalModel::default());
+        let r = Sinusoid::default();
+        let x0 = state(Vector2::new(0.1, 0.1), Vector2::repeat(std::f64::consts::FRAC_PI_6));
+        let steps = StepSettings {
+            control_period: 1e-3,
+            substep,
+        };
+        simulate(&plant, &mut c, &r, steps, x0, 4.0).unwrap()
+    }
+
+    #[test]
+    fn halving_the_substep_changes_the_trajectory_by_integration_error_only() {
+        // Full friction model on, across several velocity reversals (t = π/2, 3π/2).
+        let coarse = sine_run(2e-4, ControlLawKind::Nrc);
+        let fine = sine_run(1e-4, ControlLawKind::Nrc);
+        let finer = sine_run(5e-5, ControlLawKind::Nrc);
+        let diff = |a: &Trajectory, b: &Trajectory| {
+            a.samples
+                .iter()
+                .zip(&b.samples)
+                .map(|(s, r)| (angles(&s.x) - angles(&r.x)).amax())
+                .fold(0.0, f64::max)
+        };
+        let d1 = diff(&coarse, &fine);
+        let d2 = diff(&fine, &finer);
+        // The differences are small against the tracking error (~1e-3 rad) and shrink at
+        // least at second order (measured: about 11× per halving).
+        assert!(d1 < 2e-6, "coarse vs fine {d1}");
+        assert!(d2 < 0.25 * d1, "fine vs finer {d2}, coarse vs fine {d1}");
+    }
+
+    #[test]
+    fn every_controller_tracks_step_and_sinusoid() {
+        for kind in ControlLawKind::ALL {
+            let sine = sine_run(1e-4, kind);
+            let late = &sine.samples[3000..];
+            let worst = late.iter().map(|s| s.error().amax()).fold(0.0, f64::max);
+            assert!(worst < 0.01, "{kind:?} sinusoid: max |e| {worst} rad after 3 s");
+
+            let plant = Plant::default();
+            let mut c = ControlLaw::paper(kind, NominalModel::default());
+            let traj = simulate(
+                &plant,
+                &mut c,
+                &Step::default(),
+                StepSettings::default(),
+                state(Vector2::zeros(), Vector2::zeros()),
+                4.0,
+            )
+            .unwrap();
+            let last = traj.samples.last().unwrap().error().amax();
+            assert!(last < 0.01 * std::f64::consts::PI / 18.0 * 10.0, "{kind:?} step: |e| {last}");
+        }
+    }
+
+    #[test]
+    fn bad_duration_is_an_error() {
+        let plant = Plant::default();
+        let mut c = ControlLaw::paper(ControlLawKind::Pid, NominalModel::default());
+        let e = simulate(
+            &plant,
+            &mut c,
+            &Step::default(),
+            StepSettings::default(),
+            state(Vector2::zeros(), Vector2::zeros()),
+            -1.0,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("duration"));
+    }
+}
