@@ -1,1 +1,31 @@
-fn main(){}
+//! The 10 s sinusoid closed loop with NRC and the full friction model, 1 ms control period
+//! and 0.1 ms RK4 substeps: the speed target is ≤ 20 ms (500× real time).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::Vector2;
+use scara_models::{
+    simulate, state, ControlLaw, ControlLawKind, NominalModel, Plant, Sinusoid, StepSettings,
+};
+
+fn closed_loop(c: &mut Criterion) {
+    let plant = Plant::default();
+    let reference = Sinusoid::default();
+    let x0 = state(
+        Vector2::new(0.1, 0.1),
+        Vector2::repeat(std::f64::consts::FRAC_PI_6),
+    );
+    let mut group = c.benchmark_group("closed_loop_10s_sine");
+    group.sample_size(30);
+    for kind in [ControlLawKind::Nrc, ControlLawKind::Pid] {
+        group.bench_function(kind.name(), |b| {
+            b.iter(|| {
+                let mut law = ControlLaw::paper(kind, NominalModel::default());
+                simulate(&plant, &mut law, &reference, StepSettings::default(), x0, 10.0).unwrap()
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, closed_loop);
+criterion_main!(benches);

@@ -94,7 +94,15 @@ impl SignFunction {
     pub fn of(self, v: f64) -> f64 {
         match self {
             SignFunction::Exact => sgn(v),
-            SignFunction::Smooth { epsilon } => (v / epsilon).tanh(),
+            SignFunction::Smooth { epsilon } => {
+                let x = v / epsilon;
+                // tanh(x) rounds to ±1 in double precision beyond |x| ≈ 19.06.
+                if x.abs() > 19.5 {
+                    x.signum()
+                } else {
+                    x.tanh()
+                }
+            }
         }
     }
 }
@@ -127,7 +135,18 @@ pub fn joint_friction(
 #[inline]
 fn stribeck(fc: f64, fs: f64, fv: f64, ws: f64, sv: f64, v: f64) -> f64 {
     let r = v / ws;
-    (fc + (fs - fc) * (-r * r).exp()) * sv + fv * v
+    (fc + (fs - fc) * gauss(r * r)) * sv + fv * v
+}
+
+/// `exp(−r²)` given `r²`, skipping the call where it is below 1e-17 (r² > 40): far under
+/// the last digit of any friction torque it multiplies.
+#[inline]
+fn gauss(r2: f64) -> f64 {
+    if r2 > 40.0 {
+        0.0
+    } else {
+        (-r2).exp()
+    }
 }
 
 /// The Gaussian reversal term `fg` of (17); `sv` is the (possibly smoothed) sign of `v`.
@@ -140,7 +159,7 @@ fn gaussian(p: &FrictionParams, fc: f64, fs: f64, sv: f64, v: f64, a: f64) -> f6
     // sgn(v/a) = sgn(v) sgn(a)
     let s = sv * sgn(a) * fs + fc * p.l;
     let r = v / vi;
-    s * (-r * r).exp()
+    s * gauss(r * r)
 }
 
 /// Friction torques of both joints (N·m).

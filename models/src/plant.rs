@@ -188,22 +188,40 @@ impl Plant {
     /// Joint accelerations `q̈ = M⁻¹ (τ − C q̇ − F)` (rad/s²).
     #[inline]
     pub fn acceleration(&self, t: f64, x: &State, tau: &Vector2<f64>) -> Vector2<f64> {
-        let k = self.inertia_constants(t);
-        let (q2, dq, af) = (x[1], velocities(x), filtered_accelerations(x));
-        let rhs = tau - k.coriolis_matrix(q2, &dq) * dq - self.friction_torque(&dq, &af);
+        self.acceleration_with(&self.inertia_constants(t), x, tau)
+    }
+
+    /// [`Plant::acceleration`] with the true arm's `M`, `C` constants at that time given.
+    #[inline]
+    pub fn acceleration_with(
+        &self,
+        k: &InertiaConstants,
+        x: &State,
+        tau: &Vector2<f64>,
+    ) -> Vector2<f64> {
+        let (dq, af) = (velocities(x), filtered_accelerations(x));
+        let (s2, c2) = x[1].sin_cos();
+        // M and C of (5)–(13) written out, sharing sin θ2 and cos θ2.
+        let (bc, h) = (k.b * c2, k.b * s2);
+        let (m11, m12, m22) = (k.a + 2.0 * bc, k.delta + bc, k.delta);
+        let friction = self.friction_torque(&dq, &af);
+        let r0 = tau[0] + h * dq[1] * dq[0] + h * (dq[0] + dq[1]) * dq[1] - friction[0];
+        let r1 = tau[1] - h * dq[0] * dq[0] - friction[1];
         // M is symmetric positive definite (validated), so the 2×2 inverse exists.
-        let m = k.inertia_matrix(q2);
-        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
-        Vector2::new(
-            (m[(1, 1)] * rhs[0] - m[(0, 1)] * rhs[1]) / det,
-            (m[(0, 0)] * rhs[1] - m[(1, 0)] * rhs[0]) / det,
-        )
+        let det = m11 * m22 - m12 * m12;
+        Vector2::new((m22 * r0 - m12 * r1) / det, (m11 * r1 - m12 * r0) / det)
     }
 
     /// State derivative `ẋ = f(t, x, τ)`.
     #[inline]
     pub fn derivative(&self, t: f64, x: &State, tau: &Vector2<f64>) -> State {
-        let ddq = self.acceleration(t, x, tau);
+        self.derivative_with(&self.inertia_constants(t), x, tau)
+    }
+
+    /// [`Plant::derivative`] with the true arm's `M`, `C` constants at that time given.
+    #[inline]
+    pub fn derivative_with(&self, k: &InertiaConstants, x: &State, tau: &Vector2<f64>) -> State {
+        let ddq = self.acceleration_with(k, x, tau);
         let k = 1.0 / self.accel_filter_tau;
         State::from([
             x[2],

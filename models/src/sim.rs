@@ -5,6 +5,7 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{ControlInput, Controller};
+use crate::dynamics::InertiaConstants;
 use crate::error::ModelError;
 use crate::plant::{angles, filtered_accelerations, velocities, Plant, State};
 use crate::reference::Reference;
@@ -57,19 +58,40 @@ impl StepSettings {
 /// One classic fourth-order Runge–Kutta step of `h` seconds with the torque held.
 #[inline]
 pub fn rk4_step(plant: &Plant, t: f64, x: &State, tau: &Vector2<f64>, h: f64) -> State {
-    let k1 = plant.derivative(t, x, tau);
-    let k2 = plant.derivative(t + 0.5 * h, &(x + k1 * (0.5 * h)), tau);
-    let k3 = plant.derivative(t + 0.5 * h, &(x + k2 * (0.5 * h)), tau);
-    let k4 = plant.derivative(t + h, &(x + k3 * h), tau);
-    x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+    let at_start = plant.inertia_constants(t);
+    rk4_step_from(plant, &at_start, t, x, tau, h).0
+}
+
+/// An RK4 step given the arm's constants at its start; returns the new state and the
+/// constants at its end, for the next step. The masses depend on time only, so each stage
+/// time's constants are computed once.
+#[inline]
+fn rk4_step_from(
+    plant: &Plant,
+    at_start: &InertiaConstants,
+    t: f64,
+    x: &State,
+    tau: &Vector2<f64>,
+    h: f64,
+) -> (State, InertiaConstants) {
+    let (mid, end) = (
+        plant.inertia_constants(t + 0.5 * h),
+        plant.inertia_constants(t + h),
+    );
+    let k1 = plant.derivative_with(at_start, x, tau);
+    let k2 = plant.derivative_with(&mid, &(x + k1 * (0.5 * h)), tau);
+    let k3 = plant.derivative_with(&mid, &(x + k2 * (0.5 * h)), tau);
+    let k4 = plant.derivative_with(&end, &(x + k3 * h), tau);
+    (x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), end)
 }
 
 /// Integrate the plant from `t` over `n` RK4 steps of `h` with the torque held; returns
 /// the final state.
 pub fn integrate(plant: &Plant, t: f64, x: &State, tau: &Vector2<f64>, h: f64, n: usize) -> State {
     let mut x = *x;
+    let mut at_start = plant.inertia_constants(t);
     for k in 0..n {
-        x = rk4_step(plant, t + k as f64 * h, &x, tau, h);
+        (x, at_start) = rk4_step_from(plant, &at_start, t + k as f64 * h, &x, tau, h);
     }
     x
 }
