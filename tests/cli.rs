@@ -1,1 +1,287 @@
+//! End-to-end tests of the `scara` program: what a user runs, what it writes, and how it
+//! fails on bad input.
 
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn scara(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_scara"))
+        .args(args)
+        .output()
+        .expect("scara runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("scara-cli-{}-{name}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A failing run: non-zero exit, exactly one line on stderr that contains `needle`.
+fn assert_one_line_error(o: &Output, needle: &str) {
+    assert!(!o.status.success(), "expected failure, got success");
+    let err = stderr(o);
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err:?}");
+    assert!(err.contains(needle), "{needle:?} not in {err:?}");
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let header = r.headers().unwrap().iter().map(str::to_owned).collect();
+    let rows = r
+        .records()
+        .map(|rec| rec.unwrap().iter().map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn simulate_writes_trajectory_and_plot() {
+    let dir = scratch("sim");
+    let (csv_path, png) = (dir.join("run.csv"), dir.join("run.png"));
+    let o = scara(&[
+        "simulate",
+        "--controller",
+        "nrc",
+        "--reference",
+        "sine",
+        "--duration",
+        "2",
+        "--out",
+        csv_path.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("RMSE") && stdout.contains("MAXE"),
+        "{stdout}"
+    );
+
+    let (header, rows) = read_csv(&csv_path);
+    assert_eq!(
+        header,
+        ["time", "q1", "q2", "dq1", "dq2", "qd1", "qd2", "tau1", "tau2"]
+    );
+    assert_eq!(
+        rows.len(),
+        2001,
+        "one row per 1 ms control period, ends included"
+    );
+    assert!((rows[1][0] - 1e-3).abs() < 1e-12);
+    // The paper's initial error ê(0) = [0.1, 0.1, 0, 0].
+    assert!((rows[0][1] - rows[0][5] - 0.1).abs() < 1e-12);
+    // Tracking: after 1.5 s the error is far below the initial 0.1 rad.
+    let late = rows.iter().filter(|r| r[0] > 1.5);
+    assert!(late.map(|r| (r[1] - r[5]).abs()).fold(0.0, f64::max) < 5e-3);
+
+    let bytes = fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(bytes.len() > 10_000, "a real plot, not an empty image");
+    // Nothing else is left behind (no temporary files).
+    assert_eq!(fs::read_dir(&dir).unwrap().count(), 2);
+}
+
+#[test]
+fn step_reports_rise_and_settling_time() {
+    let o = scara(&[
+        "simulate",
+        "--controller",
+        "pid",
+        "--reference",
+        "step",
+        "--duration",
+        "3",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("settling time (2 % band)"), "{stdout}");
+}
+
+#[test]
+fn unknown_controller_is_one_line_and_writes_nothing() {
+    let dir = scratch("badctl");
+    let out = dir.join("run.csv");
+    let o = scara(&[
+        "simulate",
+        "--controller",
+        "lqr",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "lqr");
+    assert!(stderr(&o).contains("pid"), "lists the possible values");
+    assert!(!out.exists());
+}
+
+#[test]
+fn negative_duration_is_one_line_and_writes_nothing() {
+    let dir = scratch("negdur");
+    let out = dir.join("run.csv");
+    let o = scara(&[
+        "simulate",
+        "--duration",
+        "-1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "--duration");
+    assert!(!out.exists());
+}
+
+#[test]
+fn malformed_robot_file_names_file_and_line_and_keeps_old_output() {
+    let dir = scratch("badrobot");
+    let robot = dir.join("robot.toml");
+    fs::write(&robot, "m1 = 0.5\nm2 = \"heavy\"\n").unwrap();
+    let out = dir.join("run.csv");
+    fs::write(&out, "previous contents").unwrap();
+    let o = scara(&[
+        "simulate",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "robot.toml");
+    assert!(stderr(&o).contains("line 2"), "{}", stderr(&o));
+    assert_eq!(fs::read_to_string(&out).unwrap(), "previous contents");
+}
+
+#[test]
+fn invalid_robot_value_names_the_field() {
+    let dir = scratch("negmass");
+    let robot = dir.join("robot.toml");
+    fs::write(&robot, "m4 = -3.0\n").unwrap();
+    let o = scara(&[
+        "simulate",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--duration",
+        "0.1",
+    ]);
+    assert_one_line_error(&o, "m4");
+}
+
+#[test]
+fn fitted_params_change_the_run_and_bad_keys_are_rejected() {
+    let dir = scratch("params");
+    let (a, b) = (dir.join("a.csv"), dir.join("b.csv"));
+    let params = dir.join("fitted.toml");
+    fs::write(
+        &params,
+        "m4 = 3.6\nfc1 = 0.25\n[fit]\nstatus = \"converged\"\n",
+    )
+    .unwrap();
+    let base = [
+        "simulate",
+        "--controller",
+        "mpd",
+        "--duration",
+        "1",
+        "--out",
+    ];
+    assert!(scara(&[&base[..], &[a.to_str().unwrap()]].concat())
+        .status
+        .success());
+    let o = scara(
+        &[
+            &base[..],
+            &[b.to_str().unwrap(), "--params", params.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, ra) = read_csv(&a);
+    let (_, rb) = read_csv(&b);
+    assert!(
+        (ra[500][7] - rb[500][7]).abs() > 1e-3,
+        "torque differs with a heavier m4"
+    );
+
+    fs::write(&params, "m5 = 1.0\n").unwrap();
+    let o = scara(&["simulate", "--params", params.to_str().unwrap()]);
+    assert_one_line_error(&o, "m5");
+}
+
+#[test]
+fn trajectory_file_is_replayed() {
+    let dir = scratch("replay");
+    let traj = dir.join("traj.csv");
+    let mut text = String::from("time,qd1,qd2\n");
+    for k in 0..=200 {
+        let t = k as f64 * 0.01;
+        text.push_str(&format!(
+            "{t},{},{}\n",
+            0.2 * (t).sin(),
+            -0.1 * (2.0 * t).sin()
+        ));
+    }
+    fs::write(&traj, text).unwrap();
+    let out = dir.join("run.csv");
+    let o = scara(&[
+        "simulate",
+        "--trajectory",
+        traj.to_str().unwrap(),
+        "--duration",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, rows) = read_csv(&out);
+    let k = 1000; // t = 1 s
+    assert!(
+        (rows[k][5] - 0.2 * 1f64.sin()).abs() < 1e-6,
+        "reference is the replayed file"
+    );
+    assert!((rows[k][1] - rows[k][5]).abs() < 1e-3, "and is tracked");
+
+    fs::write(&traj, "time,qd1,qd2\n0,0,0\n0.01,abc,0\n").unwrap();
+    let o = scara(&["simulate", "--trajectory", traj.to_str().unwrap()]);
+    assert_one_line_error(&o, "line 3");
+    assert!(stderr(&o).contains("qd1"));
+}
+
+#[test]
+fn reproduce_writes_report_and_figures() {
+    let dir = scratch("reproduce");
+    let o = scara(&["reproduce", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    for needle in [
+        "## 1. Step response",
+        "Table 3",
+        "hardware",
+        "| 1 kg | 2 | MAXE | 1.0100 |",
+        "Stability certificate",
+        "ρ = 2 bounds",
+    ] {
+        assert!(report.contains(needle), "report lacks {needle:?}");
+    }
+    // Every verdict is stated one way or the other.
+    assert!(
+        report.matches("**Agrees.**").count() + report.matches("**Does not agree.**").count() >= 8
+    );
+    let pngs: Vec<_> = fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "png"))
+        .collect();
+    assert_eq!(pngs.len(), 9);
+    for p in pngs {
+        let name = p.file_name().unwrap().to_str().unwrap().to_owned();
+        assert!(report.contains(&name), "{name} is linked from the report");
+        assert!(
+            fs::metadata(&p).unwrap().len() > 10_000,
+            "{name} is a real figure"
+        );
+    }
+}

@@ -20,7 +20,15 @@ fn closed_loop(c: &mut Criterion) {
         group.bench_function(kind.name(), |b| {
             b.iter(|| {
                 let mut law = ControlLaw::paper(kind, NominalModel::default());
-                simulate(&plant, &mut law, &reference, StepSettings::default(), x0, 10.0).unwrap()
+                simulate(
+                    &plant,
+                    &mut law,
+                    &reference,
+                    StepSettings::default(),
+                    x0,
+                    10.0,
+                )
+                .unwrap()
             })
         });
     }

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::control::RobustController;
 use crate::dynamics::InertiaConstants;
 use crate::plant::{filtered_accelerations, velocities, Plant};
-use crate::sim::Trajectory;
+use crate::sim::{Sample, Trajectory};
 
 /// Constants of the Lyapunov analysis and what a run actually showed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -85,7 +85,6 @@ impl Certificate {
         let decrease_radius = (kappa / lambda).sqrt();
         let ultimate_bound = decrease_radius * (lambda_high / lambda_low).sqrt();
 
-        let nominal = InertiaConstants::nominal(&pd.model.robot);
         let mut phi_max: f64 = 0.0;
         let mut exceed = 0usize;
         let mut mass_rate_term_max: f64 = 0.0;
@@ -95,15 +94,8 @@ impl Certificate {
         for (k, sample) in run.samples.iter().enumerate() {
             let x = &sample.input;
             let (e, de) = (x.error(), x.error_rate());
-            let r = &x.reference;
-            let truth = plant.inertia_constants(sample.t);
             let q2 = x.q[1];
-            let dm = truth.inertia_matrix(q2) - nominal.inertia_matrix(q2);
-            let dc = truth.coriolis_matrix(q2, &x.dq) - nominal.coriolis_matrix(q2, &x.dq);
-            let df = plant.friction_torque(&velocities(&sample.x), &filtered_accelerations(&sample.x))
-                - pd.model.friction(x);
-            // (26)
-            let phi = -dm * (r.ddq - s.component_mul(&de)) - dc * (r.dq - s.component_mul(&e)) - df;
+            let phi = uncertainty(plant, controller, sample);
             let phi_norm = phi.norm();
             phi_max = phi_max.max(phi_norm);
             if phi_norm > controller.rho {
@@ -144,6 +136,24 @@ impl Certificate {
     }
 }
 
+/// The lumped uncertainty `Φ` (26) at a recorded sample (N·m):
+/// `Φ = −ΔM(θ̈d − S ė) − ΔC(θ̇d − S e) − ΔF`, with `Δ` the true plant minus the controller's
+/// nominal model, `ΔC` at the measured velocity, and `ΔF` the plant's friction (at its
+/// filtered acceleration) minus the compensated `F̄` (at `θ̈d`).
+pub fn uncertainty(plant: &Plant, controller: &RobustController, sample: &Sample) -> Vector2<f64> {
+    let pd = &controller.pd;
+    let x = &sample.input;
+    let (e, de, r, s) = (x.error(), x.error_rate(), &x.reference, pd.s);
+    let nominal = InertiaConstants::nominal(&pd.model.robot);
+    let truth = plant.inertia_constants(sample.t);
+    let q2 = x.q[1];
+    let dm = truth.inertia_matrix(q2) - nominal.inertia_matrix(q2);
+    let dc = truth.coriolis_matrix(q2, &x.dq) - nominal.coriolis_matrix(q2, &x.dq);
+    let df = plant.friction_torque(&velocities(&sample.x), &filtered_accelerations(&sample.x))
+        - pd.model.friction(x);
+    -dm * (r.ddq - s.component_mul(&de)) - dc * (r.dq - s.component_mul(&e)) - df
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -167,7 +177,10 @@ mod tests {
             &mut nrc,
             &Sinusoid::default(),
             StepSettings::default(),
-            state(Vector2::new(0.1, 0.1), Vector2::repeat(std::f64::consts::FRAC_PI_6)),
+            state(
+                Vector2::new(0.1, 0.1),
+                Vector2::repeat(std::f64::consts::FRAC_PI_6),
+            ),
             5.0,
         )
         .unwrap();
@@ -180,7 +193,11 @@ mod tests {
         assert!((c.error_norm_max - 0.1 * 2f64.sqrt()).abs() < 1e-9 || c.error_norm_max > 0.14);
         assert!(c.error_norm_final < c.ultimate_bound);
         // With the full friction model compensated and only Δm acting, ρ = 2 holds.
-        assert!(c.phi_max > 0.0 && c.phi_max < c.rho, "‖Φ‖max = {}", c.phi_max);
+        assert!(
+            c.phi_max > 0.0 && c.phi_max < c.rho,
+            "‖Φ‖max = {}",
+            c.phi_max
+        );
         assert!(c.rho_holds());
     }
 }

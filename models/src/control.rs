@@ -166,7 +166,8 @@ impl Controller for ModelBasedPd {
         let (e, de) = (x.error(), x.error_rate());
         let (m, c) = self.model.matrices(&x.q, &x.dq);
         let r = &x.reference;
-        m * (r.ddq - self.s.component_mul(&de)) + c * (r.dq - self.s.component_mul(&e))
+        m * (r.ddq - self.s.component_mul(&de))
+            + c * (r.dq - self.s.component_mul(&e))
             + self.model.friction(x)
             - self.p.component_mul(&e)
             - self.d.component_mul(&de)
@@ -231,7 +232,11 @@ pub enum ControlLawKind {
 
 impl ControlLawKind {
     /// All three, in the paper's order.
-    pub const ALL: [ControlLawKind; 3] = [ControlLawKind::Pid, ControlLawKind::Mpd, ControlLawKind::Nrc];
+    pub const ALL: [ControlLawKind; 3] = [
+        ControlLawKind::Pid,
+        ControlLawKind::Mpd,
+        ControlLawKind::Nrc,
+    ];
 
     /// Lower-case name: `pid`, `mpd`, `nrc`.
     pub fn name(self) -> &'static str {

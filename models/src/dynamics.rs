@@ -111,7 +111,11 @@ mod tests {
                 (c[(1, 0)], "C21"),
                 (c[(1, 1)], "C22"),
             ] {
-                assert!(rel_close(got, r[name], 1e-12), "{name}: {got} vs {}", r[name]);
+                assert!(
+                    rel_close(got, r[name], 1e-12),
+                    "{name}: {got} vs {}",
+                    r[name]
+                );
             }
         }
     }

@@ -197,8 +197,18 @@ mod tests {
                 &v,
                 &a,
             );
-            assert!(rel_close(f[0], r["F1"], 1e-12), "F1 {} vs {}", f[0], r["F1"]);
-            assert!(rel_close(f[1], r["F2"], 1e-12), "F2 {} vs {}", f[1], r["F2"]);
+            assert!(
+                rel_close(f[0], r["F1"], 1e-12),
+                "F1 {} vs {}",
+                f[0],
+                r["F1"]
+            );
+            assert!(
+                rel_close(f[1], r["F2"], 1e-12),
+                "F2 {} vs {}",
+                f[1],
+                r["F2"]
+            );
         }
     }
 

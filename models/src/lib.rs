@@ -43,5 +43,7 @@ pub use friction::{FrictionModel, SignFunction};
 pub use metrics::{TrackingMetrics, Window};
 pub use params::{FittedParams, FrictionParams, RobotParams};
 pub use plant::{state, MassUncertainty, Plant, State};
-pub use reference::{FourierSeries, Reference, ReferenceSample, Sinusoid, Step, TabulatedTrajectory};
+pub use reference::{
+    FourierSeries, Reference, ReferenceSample, ReferenceSignal, Sinusoid, Step, TabulatedTrajectory,
+};
 pub use sim::{simulate, simulate_with_progress, StepSettings, Trajectory};

@@ -45,9 +45,11 @@ pub fn maxe(t: &[f64], e: &[f64], w: Window) -> Result<f64, ModelError> {
 /// Smallest and largest `e` over the window: the steady-state band.
 pub fn band(t: &[f64], e: &[f64], w: Window) -> Result<(f64, f64), ModelError> {
     let idx = w.select(t)?;
-    Ok(idx.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &k| {
-        (lo.min(e[k]), hi.max(e[k]))
-    }))
+    Ok(idx
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &k| {
+            (lo.min(e[k]), hi.max(e[k]))
+        }))
 }
 
 /// First time after which `y` stays within `band × |target − initial|` of `target` to the
@@ -60,6 +62,18 @@ pub fn settling_time(t: &[f64], y: &[f64], initial: f64, target: f64, band: f64)
         Some(k) if k + 1 < y.len() => Some(t[k + 1]),
         Some(_) => None,
     }
+}
+
+/// Time `y` takes to go from 10 % to 90 % of the way from `initial` to `target`; `None` if
+/// it never reaches 90 %.
+pub fn rise_time(t: &[f64], y: &[f64], initial: f64, target: f64) -> Option<f64> {
+    let span = target - initial;
+    let reach = |frac: f64| {
+        (0..y.len())
+            .find(|&k| (y[k] - initial) * span.signum() >= frac * span.abs())
+            .map(|k| t[k])
+    };
+    Some(reach(0.9)? - reach(0.1)?)
 }
 
 /// Root mean square and maximum absolute error of both joints in degrees, with the band.
@@ -114,7 +128,15 @@ mod tests {
         assert!((maxe(&t, &e, w).unwrap() - 1.0).abs() < 1e-5);
         let (lo, hi) = band(&t, &e, w).unwrap();
         assert!((lo + 1.0).abs() < 1e-5 && (hi - 1.0).abs() < 1e-5);
-        assert!(rmse(&t, &e, Window { start: 2.0, end: 3.0 }).is_err());
+        assert!(rmse(
+            &t,
+            &e,
+            Window {
+                start: 2.0,
+                end: 3.0
+            }
+        )
+        .is_err());
     }
 
     #[test]
@@ -125,5 +147,9 @@ mod tests {
         let ts = settling_time(&t, &y, 0.0, 1.0, 0.02).unwrap();
         assert!((ts - 1.956).abs() < 2e-3, "{ts}");
         assert_eq!(settling_time(&t, &y, 0.0, 2.0, 0.02), None);
+        // 10–90 % rise of a first-order lag: τ ln 9 = 1.0986 s.
+        let tr = rise_time(&t, &y, 0.0, 1.0).unwrap();
+        assert!((tr - 1.0986).abs() < 2e-3, "{tr}");
+        assert_eq!(rise_time(&t, &y, 0.0, 2.0), None);
     }
 }

@@ -170,7 +170,12 @@ impl RobotParams {
             require(name, value, value > 0.0, "a mass must be positive")?;
         }
         for (name, value) in [("I1", self.i1), ("I2", self.i2)] {
-            require(name, value, value >= 0.0, "an inertia must be zero or positive")?;
+            require(
+                name,
+                value,
+                value >= 0.0,
+                "an inertia must be zero or positive",
+            )?;
         }
         for (name, value) in [
             ("c1", self.c1),

@@ -278,7 +278,8 @@ mod tests {
         let x = state(Vector2::new(0.3, 1.1), Vector2::new(0.7, -0.4));
         let ddq = p.acceleration(0.0, &x, &Vector2::zeros());
         let k = p.inertia_constants(0.0);
-        let residual = k.inertia_matrix(1.1) * ddq + k.coriolis_matrix(1.1, &velocities(&x)) * velocities(&x);
+        let residual =
+            k.inertia_matrix(1.1) * ddq + k.coriolis_matrix(1.1, &velocities(&x)) * velocities(&x);
         assert!(residual.norm() < 1e-12);
     }
 }

@@ -128,7 +128,10 @@ impl FourierSeries {
             if self.a[i].len() != self.b[i].len() {
                 return Err(ModelError::setting(
                     "a, b",
-                    format!("joint {}: as many sine as cosine coefficients needed", i + 1),
+                    format!(
+                        "joint {}: as many sine as cosine coefficients needed",
+                        i + 1
+                    ),
                 ));
             }
             if self.a[i].iter().chain(&self.b[i]).any(|v| !v.is_finite()) {
@@ -172,9 +175,15 @@ impl TabulatedTrajectory {
     /// Build from samples; `time` must be strictly increasing, with at least 2 samples.
     pub fn new(time: Vec<f64>, q1: Vec<f64>, q2: Vec<f64>) -> Result<Self, ModelError> {
         if time.len() < 2 {
-            return Err(ModelError::setting("trajectory", "needs at least 2 samples"));
+            return Err(ModelError::setting(
+                "trajectory",
+                "needs at least 2 samples",
+            ));
         }
-        if time.windows(2).any(|w| !(w[1] > w[0])) {
+        if time
+            .windows(2)
+            .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        {
             return Err(ModelError::setting(
                 "trajectory",
                 "time must be strictly increasing",
@@ -217,7 +226,12 @@ impl TabulatedTrajectory {
             for k in 0..3 {
                 let cell = record.get(cols[k]).unwrap_or("");
                 let value: f64 = cell.parse().map_err(|_| {
-                    data_error(&file, line, Some(names[k]), format!("not a number: {cell:?}"))
+                    data_error(
+                        &file,
+                        line,
+                        Some(names[k]),
+                        format!("not a number: {cell:?}"),
+                    )
                 })?;
                 if !value.is_finite() {
                     return Err(data_error(
@@ -382,5 +396,29 @@ mod tests {
     fn spline_rejects_time_going_back() {
         let e = TabulatedTrajectory::new(vec![0.0, 1.0, 1.0], vec![0.0; 3], vec![0.0; 3]);
         assert!(e.is_err());
+    }
+}
+
+/// Any of the reference signals, for code that picks one at run time.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ReferenceSignal {
+    /// A step (52).
+    Step(Step),
+    /// A sinusoid (53).
+    Sinusoid(Sinusoid),
+    /// A finite Fourier series.
+    Fourier(FourierSeries),
+    /// A replayed trajectory.
+    Tabulated(TabulatedTrajectory),
+}
+
+impl Reference for ReferenceSignal {
+    fn sample(&self, t: f64) -> ReferenceSample {
+        match self {
+            ReferenceSignal::Step(r) => r.sample(t),
+            ReferenceSignal::Sinusoid(r) => r.sample(t),
+            ReferenceSignal::Fourier(r) => r.sample(t),
+            ReferenceSignal::Tabulated(r) => r.sample(t),
+        }
     }
 }

@@ -124,8 +124,9 @@ pub struct Trajectory {
 }
 
 /// The CSV header of a trajectory file.
-pub const TRAJECTORY_HEADER: [&str; 9] =
-    ["time", "q1", "q2", "dq1", "dq2", "qd1", "qd2", "tau1", "tau2"];
+pub const TRAJECTORY_HEADER: [&str; 9] = [
+    "time", "q1", "q2", "dq1", "dq2", "qd1", "qd2", "tau1", "tau2",
+];
 
 impl Trajectory {
     /// Write as CSV with [`TRAJECTORY_HEADER`], SI units, one row per control period.
@@ -137,9 +138,11 @@ impl Trajectory {
             let dq = velocities(&s.x);
             let r = s.input.reference.q;
             w.write_record(
-                [s.t, q[0], q[1], dq[0], dq[1], r[0], r[1], s.tau[0], s.tau[1]]
-                    .iter()
-                    .map(|v| format!("{v:e}")),
+                [
+                    s.t, q[0], q[1], dq[0], dq[1], r[0], r[1], s.tau[0], s.tau[1],
+                ]
+                .iter()
+                .map(|v| format!("{v:e}")),
             )?;
         }
         w.flush()?;
@@ -269,7 +272,10 @@ mod tests {
         let plant = Plant::default();
         let mut c = ControlLaw::paper(kind, NominalModel::default());
         let r = Sinusoid::default();
-        let x0 = state(Vector2::new(0.1, 0.1), Vector2::repeat(std::f64::consts::FRAC_PI_6));
+        let x0 = state(
+            Vector2::new(0.1, 0.1),
+            Vector2::repeat(std::f64::consts::FRAC_PI_6),
+        );
         let steps = StepSettings {
             control_period: 1e-3,
             substep,
@@ -304,7 +310,10 @@ mod tests {
             let sine = sine_run(1e-4, kind);
             let late = &sine.samples[3000..];
             let worst = late.iter().map(|s| s.error().amax()).fold(0.0, f64::max);
-            assert!(worst < 0.01, "{kind:?} sinusoid: max |e| {worst} rad after 3 s");
+            assert!(
+                worst < 0.01,
+                "{kind:?} sinusoid: max |e| {worst} rad after 3 s"
+            );
 
             let plant = Plant::default();
             let mut c = ControlLaw::paper(kind, NominalModel::default());
@@ -318,7 +327,10 @@ mod tests {
             )
             .unwrap();
             let last = traj.samples.last().unwrap().error().amax();
-            assert!(last < 0.01 * std::f64::consts::PI / 18.0 * 10.0, "{kind:?} step: |e| {last}");
+            assert!(
+                last < 0.01 * std::f64::consts::PI / 18.0 * 10.0,
+                "{kind:?} step: |e| {last}"
+            );
         }
     }
 
