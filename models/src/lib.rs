@@ -46,4 +46,4 @@ pub use plant::{state, MassUncertainty, Plant, State};
 pub use reference::{
     FourierSeries, Reference, ReferenceSample, ReferenceSignal, Sinusoid, Step, TabulatedTrajectory,
 };
-pub use sim::{simulate, simulate_with_progress, StepSettings, Trajectory};
+pub use sim::{simulate, StepSettings, Trajectory};

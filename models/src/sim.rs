@@ -174,19 +174,6 @@ pub fn simulate<C: Controller + ?Sized, R: Reference + ?Sized>(
     x0: State,
     duration: f64,
 ) -> Result<Trajectory, ModelError> {
-    simulate_with_progress(plant, controller, reference, steps, x0, duration, |_| {})
-}
-
-/// [`simulate`], calling `progress` with the fraction done about a hundred times.
-pub fn simulate_with_progress<C: Controller + ?Sized, R: Reference + ?Sized>(
-    plant: &Plant,
-    controller: &mut C,
-    reference: &R,
-    steps: StepSettings,
-    x0: State,
-    duration: f64,
-    mut progress: impl FnMut(f64),
-) -> Result<Trajectory, ModelError> {
     plant.validate()?;
     let n_sub = steps.substeps()?;
     if !(duration.is_finite() && duration > 0.0) {
@@ -200,7 +187,6 @@ pub fn simulate_with_progress<C: Controller + ?Sized, R: Reference + ?Sized>(
     let n = (duration / period).round() as usize;
     let mut samples = Vec::with_capacity(n + 1);
     let mut x = x0;
-    let report_every = (n / 100).max(1);
     for k in 0..=n {
         let t = k as f64 * period;
         let input = ControlInput {
@@ -215,11 +201,7 @@ pub fn simulate_with_progress<C: Controller + ?Sized, R: Reference + ?Sized>(
         }
         x = integrate(plant, t, &x, &tau, h, n_sub);
         controller.advance(&input, period);
-        if k % report_every == 0 {
-            progress(k as f64 / n as f64);
-        }
     }
-    progress(1.0);
     Ok(Trajectory { samples })
 }
 

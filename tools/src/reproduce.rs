@@ -155,7 +155,7 @@ fn cases(robot: RobotParams) -> Vec<Case> {
 }
 
 fn execute(case: Case) -> Result<Outcome> {
-    let run = case.scenario.run(|_| {})?;
+    let run = case.scenario.run()?;
     let window = match case.study {
         Study::Step => STEP_WINDOW,
         _ => SINE_WINDOW,

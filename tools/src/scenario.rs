@@ -7,9 +7,9 @@ use anyhow::{Context, Result};
 use nalgebra::Vector2;
 use scara_models::metrics::{self, Window};
 use scara_models::{
-    simulate_with_progress, state, ControlLaw, ControlLawKind, FittedParams, FrictionModel,
-    NominalModel, Plant, Reference, ReferenceSignal, RobotParams, Sinusoid, State, Step,
-    StepSettings, TabulatedTrajectory, TrackingMetrics, Trajectory,
+    simulate, state, ControlLaw, ControlLawKind, FittedParams, FrictionModel, NominalModel, Plant,
+    Reference, ReferenceSignal, RobotParams, Sinusoid, State, Step, StepSettings,
+    TabulatedTrajectory, TrackingMetrics, Trajectory,
 };
 
 /// The paper's initial error for the sinusoid, `ê(0) = [0.1, 0.1, 0, 0]` (rad, rad/s).
@@ -116,18 +116,17 @@ impl Scenario {
         }
     }
 
-    /// Run it, reporting progress in `[0, 1]`.
-    pub fn run(&self, progress: impl FnMut(f64)) -> Result<Trajectory> {
+    /// Run it.
+    pub fn run(&self) -> Result<Trajectory> {
         self.law.validate()?;
         let mut law = self.law;
-        simulate_with_progress(
+        simulate(
             &self.plant,
             &mut law,
             &self.reference,
             self.steps,
             self.x0,
             self.duration,
-            progress,
         )
         .context("simulation settings")
     }

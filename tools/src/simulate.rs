@@ -143,7 +143,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         control_period: args.control_period,
         substep: args.substep,
     };
-    let run = scenario.run(|_| {})?;
+    let run = scenario.run()?;
     let window = last_half(args.duration);
     let summary = RunSummary::new(&scenario.reference, &run, window)?;
 
