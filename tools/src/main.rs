@@ -1,5 +1,7 @@
 //! `scara`: simulate the SCARA arm under the paper's controllers and reproduce its study.
 
+mod fmu_cmd;
+mod identify_cmd;
 mod output;
 mod plot;
 mod reproduce;
@@ -25,6 +27,14 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Run the paper's simulation study and write a report beside the paper's figures.
     Reproduce(reproduce::ReproduceArgs),
+    /// Package the plant, controller and reference as FMI 2.0 FMUs, and the closed loop as an SSP.
+    Fmu(fmu_cmd::FmuArgs),
+    /// Fit friction and nominal masses from experiment logs.
+    Identify(identify_cmd::IdentifyArgs),
+    /// Write synthetic closed-loop experiment logs with known true parameters.
+    Synth(identify_cmd::SynthArgs),
+    /// Write a Fourier-series excitation trajectory for identification.
+    Excite(identify_cmd::ExciteArgs),
 }
 
 fn main() -> ExitCode {
@@ -35,6 +45,10 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Simulate(args) => simulate::run(args),
         Command::Reproduce(args) => reproduce::run(args),
+        Command::Fmu(args) => fmu_cmd::run(args),
+        Command::Identify(args) => identify_cmd::run_identify(args),
+        Command::Synth(args) => identify_cmd::run_synth(args),
+        Command::Excite(args) => identify_cmd::run_excite(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,84 @@
+//! The `ScaraReference` FMU through its exported C functions, in process.
+#![allow(unsafe_code)]
+
+#[path = "../../testing/harness.rs"]
+mod harness;
+
+use harness::{Fmu, ERROR, OK};
+use scara_fmu::models::ReferenceFmu;
+use scara_fmu::FmuModel;
+use scara_models::{Reference, Sinusoid, Step};
+
+fn vr(name: &str) -> u32 {
+    ReferenceFmu::variables()
+        .iter()
+        .position(|v| v.name == name)
+        .unwrap() as u32
+}
+
+fn reference(name: &str) -> Fmu {
+    Fmu::new(
+        api!(ScaraReference),
+        name,
+        &scara_fmu::description::guid(&ReferenceFmu::default()),
+    )
+}
+
+const OUTPUTS: [&str; 6] = ["qd1", "qd2", "dqd1", "dqd2", "ddqd1", "ddqd2"];
+
+#[test]
+fn sinusoid_is_sampled_at_each_communication_point() {
+    let f = reference("sine");
+    f.initialize(&[]);
+    let outputs = OUTPUTS.map(vr);
+    let sine = Sinusoid::default();
+    let mut t = 0.0;
+    for h in [1e-3, 0.5, 0.25, 1e-3] {
+        let r = sine.sample(t);
+        let expected = vec![r.q[0], r.q[1], r.dq[0], r.dq[1], r.ddq[0], r.ddq[1]];
+        assert_eq!(f.get_real(&outputs).unwrap(), expected);
+        assert_eq!(f.do_step(t, h), OK);
+        t += h;
+    }
+}
+
+#[test]
+fn step_parameters_select_and_shape_the_step() {
+    let f = reference("step");
+    assert_eq!(f.setup(0.0, None), OK);
+    assert_eq!(f.set_integer(&[vr("reference")], &[1]), OK);
+    assert_eq!(f.enter(), OK);
+    assert_eq!(f.set_real(&[vr("step_time")], &[0.01]), OK);
+    assert_eq!(f.exit(), OK);
+    let step = Step {
+        start: 0.01,
+        ..Step::default()
+    };
+    for k in 0..20 {
+        let t = k as f64 * 1e-3;
+        let q = f.get_real(&[vr("qd1"), vr("qd2")]).unwrap();
+        assert_eq!(q, vec![step.sample(t).q[0], step.sample(t).q[1]], "t = {t}");
+        assert_eq!(f.do_step(t, 1e-3), OK);
+    }
+}
+
+#[test]
+fn fourier_needs_a_positive_base_frequency() {
+    let f = reference("fourier");
+    assert_eq!(f.setup(0.0, None), OK);
+    assert_eq!(f.set_integer(&[vr("reference")], &[3]), OK);
+    assert_eq!(f.enter(), OK);
+    assert_eq!(f.set_real(&[vr("fourier_omega")], &[0.0]), OK);
+    assert_eq!(f.exit(), ERROR);
+    assert!(
+        f.last_message().contains("base_omega"),
+        "{}",
+        f.last_message()
+    );
+    assert_eq!(f.set_real(&[vr("fourier_omega")], &[0.5]), OK);
+    assert_eq!(f.set_real(&[vr("fourier_a1_2")], &[0.3]), OK);
+    assert_eq!(f.exit(), OK);
+    let dq = f.get_real(&[vr("dqd1")]).unwrap()[0];
+    assert!((dq - 0.3).abs() < 1e-15, "a_12 cos(0) = 0.3, got {dq}");
+    assert_eq!(f.set_integer(&[vr("reference")], &[0]), ERROR);
+}

@@ -1,0 +1,536 @@
+//! `modelDescription.xml`, generated from the model's variable table, and the GUID that
+//! ties it to the binary.
+//!
+//! The XML is written through serde (quick-xml) from the structs below rather than through
+//! the `fmi-schema` crate: `fmi-schema` 0.8 writes an empty `<Derivatives/>` element, which
+//! fails the FMI 2.0 XSD that `fmpy.validation` checks, and its FMI 2.0 `Real` and
+//! `Enumeration` elements have no `unit`, item list or `start` for enumerations. The
+//! structs follow the FMI 2.0 schema's element order.
+
+use serde::Serialize;
+
+use crate::instance::LOG_CATEGORIES;
+use crate::model::FmuModel;
+use crate::variables::{format_real, Access, Causality, Choice, Unit, Variable, CHOICES};
+
+/// The FMU's version string, written into the description and its GUID.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// FNV-1a over `bytes`, from `basis`.
+fn fnv1a(bytes: &[u8], basis: u64) -> u64 {
+    bytes.iter().fold(basis, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// Everything of a model description that an importer relies on, as text: identifier,
+/// version, and every variable with its type, unit, causality and start value.
+fn fingerprint<M: FmuModel>(model: &M) -> String {
+    let mut text = format!("{}\n{}\n", M::MODEL_IDENTIFIER, VERSION);
+    for (vr, v) in M::variables().iter().enumerate() {
+        let unit = match &v.access {
+            Access::Real { unit, .. } => unit.name().unwrap_or("1").to_owned(),
+            Access::Enumeration { choice, .. } => choice
+                .items
+                .iter()
+                .map(|(name, _)| *name)
+                .collect::<Vec<_>>()
+                .join(","),
+        };
+        let start = if v.has_start() {
+            v.value_text(model)
+        } else {
+            String::new()
+        };
+        text += &format!(
+            "{vr}|{}|{:?}|{:?}|{}|{unit}|{start}|{}\n",
+            v.name,
+            v.causality,
+            v.variability,
+            v.type_name(),
+            v.description
+        );
+    }
+    text
+}
+
+/// The GUID of `model`'s description: a 128-bit hash of [`fingerprint`], so it changes
+/// whenever a variable, unit or start value does, and the same build of the same
+/// description always gets the same one.
+pub fn guid<M: FmuModel>(model: &M) -> String {
+    let text = fingerprint(model);
+    let a = fnv1a(text.as_bytes(), 0xcbf2_9ce4_8422_2325);
+    let b = fnv1a(text.as_bytes(), 0x6c62_272e_07bb_0142);
+    format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        a >> 32,
+        (a >> 16) & 0xffff,
+        a & 0xffff,
+        b >> 48,
+        b & 0xffff_ffff_ffff
+    )
+}
+
+#[derive(Serialize)]
+#[serde(rename = "fmiModelDescription")]
+struct ModelDescription {
+    #[serde(rename = "@fmiVersion")]
+    fmi_version: &'static str,
+    #[serde(rename = "@modelName")]
+    model_name: &'static str,
+    #[serde(rename = "@guid")]
+    guid: String,
+    #[serde(rename = "@description")]
+    description: &'static str,
+    #[serde(rename = "@version")]
+    version: &'static str,
+    #[serde(rename = "@license")]
+    license: &'static str,
+    #[serde(rename = "@generationTool")]
+    generation_tool: String,
+    #[serde(rename = "@variableNamingConvention")]
+    naming: &'static str,
+    #[serde(rename = "CoSimulation")]
+    co_simulation: CoSimulation,
+    #[serde(rename = "UnitDefinitions")]
+    units: UnitDefinitions,
+    #[serde(rename = "TypeDefinitions")]
+    types: TypeDefinitions,
+    #[serde(rename = "LogCategories")]
+    log_categories: LogCategories,
+    #[serde(rename = "DefaultExperiment")]
+    default_experiment: DefaultExperiment,
+    #[serde(rename = "ModelVariables")]
+    variables: ModelVariables,
+    #[serde(rename = "ModelStructure")]
+    structure: ModelStructure,
+}
+
+#[derive(Serialize)]
+struct CoSimulation {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: &'static str,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
+    variable_step: bool,
+    #[serde(rename = "@canInterpolateInputs")]
+    interpolate_inputs: bool,
+    #[serde(rename = "@maxOutputDerivativeOrder")]
+    max_output_derivative_order: u32,
+    #[serde(rename = "@canRunAsynchronuously")]
+    asynchronous: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    once_per_process: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions")]
+    no_memory_management: bool,
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    get_set_state: bool,
+    #[serde(rename = "@canSerializeFMUstate")]
+    serialize_state: bool,
+    #[serde(rename = "@providesDirectionalDerivative")]
+    directional_derivative: bool,
+}
+
+#[derive(Serialize)]
+struct UnitDefinitions {
+    #[serde(rename = "Unit")]
+    units: Vec<UnitDef>,
+}
+
+#[derive(Serialize)]
+struct UnitDef {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "BaseUnit")]
+    base: BaseUnit,
+}
+
+#[derive(Serialize)]
+struct BaseUnit {
+    #[serde(rename = "@kg", skip_serializing_if = "Option::is_none")]
+    kg: Option<i32>,
+    #[serde(rename = "@m", skip_serializing_if = "Option::is_none")]
+    m: Option<i32>,
+    #[serde(rename = "@s", skip_serializing_if = "Option::is_none")]
+    s: Option<i32>,
+    #[serde(rename = "@rad", skip_serializing_if = "Option::is_none")]
+    rad: Option<i32>,
+}
+
+#[derive(Serialize)]
+struct TypeDefinitions {
+    #[serde(rename = "SimpleType")]
+    types: Vec<SimpleType>,
+}
+
+#[derive(Serialize)]
+struct SimpleType {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@description", skip_serializing_if = "Option::is_none")]
+    description: Option<&'static str>,
+    #[serde(rename = "$value")]
+    element: TypeElement,
+}
+
+#[derive(Serialize)]
+enum TypeElement {
+    Real {
+        #[serde(rename = "@quantity")]
+        quantity: &'static str,
+        #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
+        unit: Option<&'static str>,
+    },
+    Enumeration {
+        #[serde(rename = "Item")]
+        items: Vec<Item>,
+    },
+}
+
+#[derive(Serialize)]
+struct Item {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@value")]
+    value: i32,
+    #[serde(rename = "@description")]
+    description: &'static str,
+}
+
+#[derive(Serialize)]
+struct LogCategories {
+    #[serde(rename = "Category")]
+    categories: Vec<Category>,
+}
+
+#[derive(Serialize)]
+struct Category {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@description")]
+    description: &'static str,
+}
+
+#[derive(Serialize)]
+struct DefaultExperiment {
+    #[serde(rename = "@startTime")]
+    start_time: String,
+    #[serde(rename = "@stopTime")]
+    stop_time: String,
+    #[serde(rename = "@stepSize")]
+    step_size: String,
+}
+
+#[derive(Serialize)]
+struct ModelVariables {
+    #[serde(rename = "ScalarVariable")]
+    variables: Vec<ScalarVariable>,
+}
+
+#[derive(Serialize)]
+struct ScalarVariable {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@valueReference")]
+    value_reference: u32,
+    #[serde(rename = "@description")]
+    description: &'static str,
+    #[serde(rename = "@causality")]
+    causality: Causality,
+    #[serde(rename = "@variability")]
+    variability: crate::variables::Variability,
+    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
+    initial: Option<&'static str>,
+    #[serde(rename = "$value")]
+    element: VariableElement,
+}
+
+#[derive(Serialize)]
+enum VariableElement {
+    Real {
+        #[serde(rename = "@declaredType")]
+        declared_type: &'static str,
+        #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
+        unit: Option<&'static str>,
+        #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+        start: Option<String>,
+    },
+    Enumeration {
+        #[serde(rename = "@declaredType")]
+        declared_type: &'static str,
+        #[serde(rename = "@start")]
+        start: String,
+    },
+}
+
+#[derive(Serialize)]
+struct ModelStructure {
+    #[serde(rename = "Outputs")]
+    outputs: Unknowns,
+    #[serde(rename = "InitialUnknowns")]
+    initial_unknowns: Unknowns,
+}
+
+#[derive(Serialize)]
+struct Unknowns {
+    #[serde(rename = "Unknown")]
+    unknowns: Vec<Unknown>,
+}
+
+#[derive(Serialize)]
+struct Unknown {
+    #[serde(rename = "@index")]
+    index: usize,
+    /// `Some("")` says "depends on no input"; `None` leaves the attribute out, which FMI
+    /// reads as "may depend on every known".
+    #[serde(rename = "@dependencies", skip_serializing_if = "Option::is_none")]
+    dependencies: Option<String>,
+}
+
+fn units_used<M>(variables: &[Variable<M>]) -> Vec<Unit> {
+    Unit::ALL
+        .into_iter()
+        .filter(|u| {
+            variables
+                .iter()
+                .any(|v| matches!(&v.access, Access::Real { unit, .. } if unit == u))
+        })
+        .collect()
+}
+
+fn choices_used<M>(variables: &[Variable<M>]) -> Vec<&'static Choice> {
+    CHOICES
+        .into_iter()
+        .filter(|c| {
+            variables.iter().any(
+                |v| matches!(&v.access, Access::Enumeration { choice, .. } if std::ptr::eq(*choice, *c)),
+            )
+        })
+        .collect()
+}
+
+/// The `modelDescription.xml` of `model` (its current values are the start values).
+///
+/// ```
+/// use scara_fmu::description::{guid, model_description};
+/// use scara_fmu::models::PlantFmu;
+///
+/// let plant = PlantFmu::default();
+/// let xml = model_description(&plant, 10.0);
+/// assert!(xml.contains(&format!("guid=\"{}\"", guid(&plant))));
+/// assert!(xml.contains("<ScalarVariable name=\"tau1\" valueReference=\"0\""));
+/// assert!(xml.contains("<Unit name=\"N.m\">"));
+/// ```
+pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
+    let variables = M::variables();
+    let units = units_used(variables);
+    let unit_defs = units
+        .iter()
+        .filter_map(|u| {
+            let (kg, m, s, rad) = u.exponents();
+            let nz = |e: i32| (e != 0).then_some(e);
+            u.name().map(|name| UnitDef {
+                name,
+                base: BaseUnit {
+                    kg: nz(kg),
+                    m: nz(m),
+                    s: nz(s),
+                    rad: nz(rad),
+                },
+            })
+        })
+        .collect();
+    let mut types: Vec<SimpleType> = units
+        .iter()
+        .map(|u| SimpleType {
+            name: u.quantity(),
+            description: None,
+            element: TypeElement::Real {
+                quantity: u.quantity(),
+                unit: u.name(),
+            },
+        })
+        .collect();
+    types.extend(choices_used(variables).into_iter().map(|c| {
+        SimpleType {
+            name: c.type_name,
+            description: Some(c.description),
+            element: TypeElement::Enumeration {
+                items: c
+                    .items
+                    .iter()
+                    .zip(1..)
+                    .map(|(&(name, description), value)| Item {
+                        name,
+                        value,
+                        description,
+                    })
+                    .collect(),
+            },
+        }
+    }));
+    let inputs: Vec<String> = variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Input)
+        .map(|(i, _)| (i + 1).to_string())
+        .collect();
+    let mut outputs = Vec::new();
+    let mut initial_unknowns = Vec::new();
+    let scalar_variables = variables
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            if v.causality == Causality::Output {
+                outputs.push(Unknown {
+                    index: i + 1,
+                    dependencies: Some(if M::DIRECT_FEEDTHROUGH {
+                        inputs.join(" ")
+                    } else {
+                        String::new()
+                    }),
+                });
+                initial_unknowns.push(Unknown {
+                    index: i + 1,
+                    dependencies: None,
+                });
+            }
+            let initial = match v.causality {
+                Causality::Parameter => Some("exact"),
+                Causality::Input => None,
+                Causality::Output | Causality::Local => Some("calculated"),
+            };
+            let start = v.has_start().then(|| v.value_text(model));
+            let element = match &v.access {
+                Access::Real { unit, .. } => VariableElement::Real {
+                    declared_type: unit.quantity(),
+                    unit: unit.name(),
+                    start,
+                },
+                Access::Enumeration { choice, .. } => VariableElement::Enumeration {
+                    declared_type: choice.type_name,
+                    start: start.unwrap_or_else(|| v.value_text(model)),
+                },
+            };
+            ScalarVariable {
+                name: v.name,
+                value_reference: i as u32,
+                description: v.description,
+                causality: v.causality,
+                variability: v.variability,
+                initial,
+                element,
+            }
+        })
+        .collect();
+    let md = ModelDescription {
+        fmi_version: "2.0",
+        model_name: M::MODEL_IDENTIFIER,
+        guid: guid(model),
+        description: M::DESCRIPTION,
+        version: VERSION,
+        license: "MIT OR Apache-2.0",
+        generation_tool: format!("scara-fmu {VERSION}"),
+        naming: "flat",
+        co_simulation: CoSimulation {
+            model_identifier: M::MODEL_IDENTIFIER,
+            needs_execution_tool: false,
+            variable_step: true,
+            interpolate_inputs: false,
+            max_output_derivative_order: 0,
+            asynchronous: false,
+            once_per_process: false,
+            no_memory_management: true,
+            get_set_state: true,
+            serialize_state: true,
+            directional_derivative: false,
+        },
+        units: UnitDefinitions { units: unit_defs },
+        types: TypeDefinitions { types },
+        log_categories: LogCategories {
+            categories: LOG_CATEGORIES
+                .iter()
+                .map(|&(name, description, _)| Category { name, description })
+                .collect(),
+        },
+        default_experiment: DefaultExperiment {
+            start_time: format_real(0.0),
+            stop_time: format_real(stop_time),
+            step_size: format_real(M::DEFAULT_STEP),
+        },
+        variables: ModelVariables {
+            variables: scalar_variables,
+        },
+        structure: ModelStructure {
+            outputs: Unknowns { unknowns: outputs },
+            initial_unknowns: Unknowns {
+                unknowns: initial_unknowns,
+            },
+        },
+    };
+    let mut xml = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let mut ser = quick_xml::se::Serializer::new(&mut xml);
+    ser.indent(' ', 2);
+    md.serialize(ser)
+        .expect("the description structs always serialize");
+    xml.push('\n');
+    xml
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::{ControllerFmu, PlantFmu, ReferenceFmu};
+
+    fn table_is_sound<M: FmuModel>() {
+        let vars = M::variables();
+        let mut names: Vec<_> = vars.iter().map(|v| v.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(
+            names.len(),
+            vars.len(),
+            "{}: names are unique",
+            M::MODEL_IDENTIFIER
+        );
+        for v in vars {
+            assert!(!v.description.is_empty(), "{} has a description", v.name);
+        }
+        let xml = model_description(&M::with_defaults(), 10.0);
+        assert_eq!(xml.matches("<ScalarVariable ").count(), vars.len());
+        assert!(xml.contains(&format!("guid=\"{}\"", guid(&M::with_defaults()))));
+        assert!(xml.contains(&format!("modelIdentifier=\"{}\"", M::MODEL_IDENTIFIER)));
+    }
+
+    #[test]
+    fn every_table_has_unique_named_described_variables() {
+        table_is_sound::<PlantFmu>();
+        table_is_sound::<ControllerFmu>();
+        table_is_sound::<ReferenceFmu>();
+    }
+
+    #[test]
+    fn guid_follows_start_values_and_models() {
+        let a = guid(&PlantFmu::default());
+        assert_eq!(a, guid(&PlantFmu::default()));
+        let p = PlantFmu {
+            internal_step: 5e-5,
+            ..PlantFmu::default()
+        };
+        assert_ne!(a, guid(&p));
+        assert_ne!(a, guid(&ControllerFmu::default()));
+        assert_eq!(a.len(), 38);
+    }
+
+    #[test]
+    fn plant_outputs_do_not_feed_through_and_controller_outputs_do() {
+        let plant = model_description(&PlantFmu::default(), 10.0);
+        assert!(plant.contains("<Unknown index=\"3\" dependencies=\"\"/>"));
+        let controller = model_description(&ControllerFmu::default(), 10.0);
+        assert!(
+            controller.contains("<Unknown index=\"11\" dependencies=\"1 2 3 4 5 6 7 8 9 10\"/>")
+        );
+        assert!(controller.contains("<Enumeration declaredType=\"ControlLaw\" start=\"3\"/>"));
+    }
+}

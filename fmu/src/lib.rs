@@ -1,0 +1,28 @@
+//! The FMI 2.0 co-simulation boundary of the SCARA models, and their packaging.
+//!
+//! Three models — [`models::PlantFmu`], [`models::ControllerFmu`] and
+//! [`models::ReferenceFmu`] — each own one variable table ([`variables::Variable`]) that
+//! drives `fmi2Get*`/`fmi2Set*`, the FMU state snapshots and the generated
+//! `modelDescription.xml` ([`description`]). [`instance::Instance`] is the safe core: the
+//! FMI state machine and every check. All `extern "C"` code is in [`export`]: the
+//! [`export_fmi2!`] macro expands, in the three cdylib crates `fmu/plant`,
+//! `fmu/controller` and `fmu/reference`, into every `fmi2*` function of the common and
+//! co-simulation API, each checked against its bindgen type from the FMI 2.0 headers
+//! (`fmi-sys`). [`package::build_fmus`] writes the `.fmu` archives and the `.ssp`.
+
+pub mod description;
+pub mod error;
+#[allow(unsafe_code)]
+pub mod export;
+pub mod instance;
+pub mod model;
+pub mod models;
+pub mod package;
+pub mod start_values;
+pub mod variables;
+
+pub use error::FmuError;
+pub use model::FmuModel;
+
+/// The FMI 2.0 types and function-pointer types from the standard's headers (bindgen).
+pub use fmi_sys::fmi2 as sys;

@@ -1,0 +1,370 @@
+//! The one table per model that drives `fmi2Get*`/`fmi2Set*` and the generated
+//! `modelDescription.xml`: value reference, name, causality, variability, type, unit, start
+//! and description of every variable, with the accessors into the model.
+
+use serde::Serialize;
+
+/// What a variable is to the outside (FMI 2.0 `causality`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Causality {
+    /// Set before initialization, read-only afterwards (for `Fixed` variability).
+    Parameter,
+    /// Set by the importer between communication points.
+    Input,
+    /// Computed by the FMU.
+    Output,
+    /// Internal, readable for inspection.
+    Local,
+}
+
+/// When a variable may change (FMI 2.0 `variability`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Variability {
+    /// Fixed after initialization.
+    Fixed,
+    /// Changes only at communication points (sampled signals).
+    Discrete,
+    /// Changes in continuous time.
+    Continuous,
+}
+
+/// A physical unit, declared once in `UnitDefinitions` and used through a `SimpleType`
+/// named after the quantity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unit {
+    /// rad.
+    Rad,
+    /// rad/s.
+    RadPerS,
+    /// rad/s².
+    RadPerS2,
+    /// N·m.
+    Nm,
+    /// N·m/rad (proportional gains).
+    NmPerRad,
+    /// N·m/(rad·s) (integral gains).
+    NmPerRadS,
+    /// N·m·s/rad (derivative gains, viscous friction).
+    NmSPerRad,
+    /// 1/s.
+    PerS,
+    /// kg.
+    Kg,
+    /// kg·m².
+    KgM2,
+    /// m.
+    M,
+    /// s.
+    S,
+    /// Dimensionless: no unit attribute.
+    One,
+}
+
+/// Base-unit exponents `(kg, m, s, rad)` of FMI 2.0 `BaseUnit`.
+type Exponents = (i32, i32, i32, i32);
+
+impl Unit {
+    /// Every unit, in the order they are declared.
+    pub const ALL: [Unit; 13] = [
+        Unit::Rad,
+        Unit::RadPerS,
+        Unit::RadPerS2,
+        Unit::Nm,
+        Unit::NmPerRad,
+        Unit::NmPerRadS,
+        Unit::NmSPerRad,
+        Unit::PerS,
+        Unit::Kg,
+        Unit::KgM2,
+        Unit::M,
+        Unit::S,
+        Unit::One,
+    ];
+
+    /// The unit's name as FMI writes it, `None` when dimensionless.
+    pub fn name(self) -> Option<&'static str> {
+        Some(match self {
+            Unit::Rad => "rad",
+            Unit::RadPerS => "rad/s",
+            Unit::RadPerS2 => "rad/s2",
+            Unit::Nm => "N.m",
+            Unit::NmPerRad => "N.m/rad",
+            Unit::NmPerRadS => "N.m/(rad.s)",
+            Unit::NmSPerRad => "N.m.s/rad",
+            Unit::PerS => "1/s",
+            Unit::Kg => "kg",
+            Unit::KgM2 => "kg.m2",
+            Unit::M => "m",
+            Unit::S => "s",
+            Unit::One => return None,
+        })
+    }
+
+    /// The quantity, used as the `SimpleType` name (`declaredType`).
+    pub fn quantity(self) -> &'static str {
+        match self {
+            Unit::Rad => "Angle",
+            Unit::RadPerS => "AngularVelocity",
+            Unit::RadPerS2 => "AngularAcceleration",
+            Unit::Nm => "Torque",
+            Unit::NmPerRad => "RotationalStiffness",
+            Unit::NmPerRadS => "IntegralGain",
+            Unit::NmSPerRad => "RotationalDamping",
+            Unit::PerS => "Rate",
+            Unit::Kg => "Mass",
+            Unit::KgM2 => "MomentOfInertia",
+            Unit::M => "Length",
+            Unit::S => "Time",
+            Unit::One => "Dimensionless",
+        }
+    }
+
+    /// SI base-unit exponents `(kg, m, s, rad)`.
+    pub fn exponents(self) -> Exponents {
+        match self {
+            Unit::Rad => (0, 0, 0, 1),
+            Unit::RadPerS => (0, 0, -1, 1),
+            Unit::RadPerS2 => (0, 0, -2, 1),
+            Unit::Nm => (1, 2, -2, 0),
+            Unit::NmPerRad => (1, 2, -2, -1),
+            Unit::NmPerRadS => (1, 2, -3, -1),
+            Unit::NmSPerRad => (1, 2, -1, -1),
+            Unit::PerS => (0, 0, -1, 0),
+            Unit::Kg => (1, 0, 0, 0),
+            Unit::KgM2 => (1, 2, 0, 0),
+            Unit::M => (0, 1, 0, 0),
+            Unit::S => (0, 0, 1, 0),
+            Unit::One => (0, 0, 0, 0),
+        }
+    }
+}
+
+/// An enumeration type (`TypeDefinitions/SimpleType/Enumeration`): its items are numbered
+/// from 1 in the order given.
+#[derive(Debug)]
+pub struct Choice {
+    /// The `SimpleType` name.
+    pub type_name: &'static str,
+    /// What is being chosen.
+    pub description: &'static str,
+    /// `(name, description)` of each item; item `k` (0-based) has value `k + 1`.
+    pub items: &'static [(&'static str, &'static str)],
+}
+
+impl Choice {
+    /// Whether `value` names an item.
+    pub fn contains(&self, value: i32) -> bool {
+        value >= 1 && (value as usize) <= self.items.len()
+    }
+}
+
+/// How a variable's value is read from and written to the model.
+pub enum Access<M> {
+    /// A `Real`.
+    Real {
+        /// Its unit.
+        unit: Unit,
+        /// Reads the value.
+        get: fn(&M) -> f64,
+        /// Writes it; `None` for outputs and locals.
+        set: Option<fn(&mut M, f64)>,
+    },
+    /// An `Enumeration`, read and written through `fmi2GetInteger`/`fmi2SetInteger`.
+    Enumeration {
+        /// Its type.
+        choice: &'static Choice,
+        /// Reads the item value.
+        get: fn(&M) -> i32,
+        /// Writes it (the value is checked against the type first).
+        set: fn(&mut M, i32),
+    },
+}
+
+/// One row of a model's variable table. The value reference is the row's position.
+pub struct Variable<M> {
+    /// Unique name.
+    pub name: &'static str,
+    /// Causality.
+    pub causality: Causality,
+    /// Variability.
+    pub variability: Variability,
+    /// One-line description (shown by every importer).
+    pub description: &'static str,
+    /// Type, unit and accessors.
+    pub access: Access<M>,
+}
+
+impl<M> Variable<M> {
+    /// Whether the XML gives a start value (`initial="exact"`): parameters and inputs.
+    pub fn has_start(&self) -> bool {
+        matches!(self.causality, Causality::Parameter | Causality::Input)
+    }
+
+    /// The FMI base type name.
+    pub fn type_name(&self) -> &'static str {
+        match self.access {
+            Access::Real { .. } => "Real",
+            Access::Enumeration { .. } => "Enumeration",
+        }
+    }
+
+    /// The current value as text, exactly round-tripping (Rust's shortest `f64` form).
+    pub fn value_text(&self, model: &M) -> String {
+        match &self.access {
+            Access::Real { get, .. } => format_real(get(model)),
+            Access::Enumeration { get, .. } => get(model).to_string(),
+        }
+    }
+}
+
+/// A real as XML/TOML text that parses back to the same bits.
+pub fn format_real(v: f64) -> String {
+    // `{:?}` is the shortest round-trip form and always has a `.` or exponent.
+    format!("{v:?}")
+}
+
+/// Build a `Real` parameter row.
+pub const fn parameter<M>(
+    name: &'static str,
+    unit: Unit,
+    description: &'static str,
+    get: fn(&M) -> f64,
+    set: fn(&mut M, f64),
+) -> Variable<M> {
+    Variable {
+        name,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        description,
+        access: Access::Real {
+            unit,
+            get,
+            set: Some(set),
+        },
+    }
+}
+
+/// Build an `Enumeration` parameter row.
+pub const fn choice<M>(
+    name: &'static str,
+    choice: &'static Choice,
+    description: &'static str,
+    get: fn(&M) -> i32,
+    set: fn(&mut M, i32),
+) -> Variable<M> {
+    Variable {
+        name,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        description,
+        access: Access::Enumeration { choice, get, set },
+    }
+}
+
+/// Build a `Real` input row (continuous for the plant's torques, discrete for sampled
+/// signals).
+pub const fn input<M>(
+    name: &'static str,
+    unit: Unit,
+    variability: Variability,
+    description: &'static str,
+    get: fn(&M) -> f64,
+    set: fn(&mut M, f64),
+) -> Variable<M> {
+    Variable {
+        name,
+        causality: Causality::Input,
+        variability,
+        description,
+        access: Access::Real {
+            unit,
+            get,
+            set: Some(set),
+        },
+    }
+}
+
+/// Build a `Real` output (or, with `Causality::Local`, a local) row.
+pub const fn output<M>(
+    name: &'static str,
+    causality: Causality,
+    unit: Unit,
+    variability: Variability,
+    description: &'static str,
+    get: fn(&M) -> f64,
+) -> Variable<M> {
+    Variable {
+        name,
+        causality,
+        variability,
+        description,
+        access: Access::Real {
+            unit,
+            get,
+            set: None,
+        },
+    }
+}
+
+/// The choice of friction law (plant) or friction compensation (controller).
+pub static FRICTION_MODEL: Choice = Choice {
+    type_name: "FrictionModel",
+    description: "Friction law",
+    items: &[
+        ("none", "No friction"),
+        ("cv", "Coulomb-viscous: fc sgn(v) + fv v"),
+        ("stribeck", "Stribeck without the Gaussian reversal term"),
+        (
+            "full",
+            "Modified Stribeck with the Gaussian reversal term, (16)-(17)",
+        ),
+    ],
+};
+
+/// The sign function used by the friction law.
+pub static SIGN_FUNCTION: Choice = Choice {
+    type_name: "SignFunction",
+    description: "How sgn(v) of a joint velocity is evaluated",
+    items: &[
+        ("exact", "sgn(v) with sgn(0) = 0"),
+        ("smooth", "tanh(v/sign_epsilon)"),
+    ],
+};
+
+/// The control law of the controller FMU.
+pub static CONTROL_LAW: Choice = Choice {
+    type_name: "ControlLaw",
+    description: "Control law",
+    items: &[
+        ("PID", "PID: tau = -(Kp e + Ki int(e) + Kd de)"),
+        ("MPD", "Model-based PD: (28) without its robust term"),
+        ("NRC", "The paper's robust controller, (28)-(30)"),
+    ],
+};
+
+/// The reference signal of the reference FMU.
+pub static REFERENCE_KIND: Choice = Choice {
+    type_name: "ReferenceKind",
+    description: "Reference signal",
+    items: &[
+        (
+            "step",
+            "Step (52) from step_initial to step_target at step_time",
+        ),
+        (
+            "sinusoid",
+            "Sinusoid (53): offset + amplitude sin(omega t + phase)",
+        ),
+        ("fourier", "Finite Fourier series (excitation trajectory)"),
+    ],
+};
+
+/// Every enumeration type, in declaration order.
+pub static CHOICES: [&Choice; 4] = [
+    &FRICTION_MODEL,
+    &SIGN_FUNCTION,
+    &CONTROL_LAW,
+    &REFERENCE_KIND,
+];

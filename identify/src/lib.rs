@@ -1,0 +1,40 @@
+//! Identification of the SCARA arm's friction parameters and nominal masses from
+//! experiment logs (MODEL.md section 5), with an honest statement of how well each is
+//! known; plus synthetic experiments and excitation design for learning the workflow.
+//!
+//! With the CAD geometry and inertias known (`I1, I2, m3, c1, c2, l1, l2, l3`), the torque
+//! is linear in `m1, m2, m4`; `m2` and `m4` are fixed by `b` and `δ`, `m1` only weakly by
+//! `a` (sensitivity `c1²`), which the report shows as a large standard error. Without the
+//! CAD inertias only the base parameters `a, b, δ` would be identifiable. `d` and `c`
+//! enter only through `|d + c|` and `|d − c|`: the fit reports them with `c ≥ d` and says
+//! whether it swapped them.
+//!
+//! ```no_run
+//! use scara_identify::{identify, ExperimentLog, FitSettings, LogOptions};
+//! use scara_models::RobotParams;
+//! let log = ExperimentLog::read("run1.csv".as_ref(), &LogOptions::default())?;
+//! let (report, _, _) = identify(&[log], None, &RobotParams::default(), &FitSettings::default(), &|_, _| {})?;
+//! println!("m4 = {:.3} ± {:.3} kg", report.estimate.linear[2], report.parameter("m4").unwrap().std_error);
+//! # Ok::<(), scara_identify::IdentifyError>(())
+//! ```
+#![forbid(unsafe_code)]
+
+pub mod error;
+pub mod excite;
+pub mod filter;
+pub mod fit;
+pub mod log;
+pub mod output;
+pub mod regressor;
+pub mod synth;
+
+pub use error::IdentifyError;
+pub use excite::{design, Excitation, ExciteSettings};
+pub use fit::{
+    fit, fit_with_progress, identify, Dataset, Estimate, FitReport, FitSettings, FitStatus,
+    ParameterEstimate, TorqueComparison, PARAM_NAMES,
+};
+pub use log::{ColumnMap, CurrentScaling, ExperimentLog, LogOptions};
+pub use output::{fitted_params, fitted_toml, write_atomically};
+pub use regressor::NonlinearParams;
+pub use synth::{demo_truth, standard_excitation, synthesize, SynthSettings};

@@ -1,0 +1,167 @@
+//! The fitted-parameter file (`--params`) and atomic file writing.
+
+use std::io::Write;
+use std::path::Path;
+
+use scara_models::FittedParams;
+use toml::{Table, Value};
+
+use crate::error::IdentifyError;
+use crate::fit::{FitReport, PARAM_NAMES};
+
+/// The fitted parameters in the format of [`FittedParams`]: every value at the top level,
+/// the statistics in a `[fit]` table that the model ignores.
+pub fn fitted_params(report: &FitReport) -> FittedParams {
+    let v = report.estimate.values();
+    let mut fit = Table::new();
+    fit.insert("status".into(), Value::String(report.status.name()));
+    fit.insert(
+        "method".into(),
+        Value::String(
+            "separable least squares on parallel-filtered inverse dynamics; \
+             95 % intervals from the Jacobian at the optimum (batch-means sandwich covariance)"
+                .into(),
+        ),
+    );
+    fit.insert(
+        "dc_convention".into(),
+        Value::String(
+            "d and c enter only through |d + c| and |d - c|; reported with c >= d".into(),
+        ),
+    );
+    fit.insert("dc_swapped".into(), Value::Boolean(report.swapped_dc));
+    fit.insert("residuals".into(), Value::Integer(report.residuals as i64));
+    fit.insert(
+        "evaluations".into(),
+        Value::Integer(report.evaluations as i64),
+    );
+    fit.insert(
+        "condition_number".into(),
+        Value::Float(report.condition_number),
+    );
+    fit.insert("rms_tau".into(), floats(&report.rms));
+    if let Some(v) = report.validation_rms {
+        fit.insert("validation_rms_tau".into(), floats(&v));
+    }
+    for p in &report.parameters {
+        let mut t = Table::new();
+        t.insert("std_error".into(), Value::Float(p.std_error));
+        t.insert("ci95".into(), floats(&[p.ci95.0, p.ci95.1]));
+        if !p.unit.is_empty() {
+            t.insert("unit".into(), Value::String(p.unit.into()));
+        }
+        if p.at_bound {
+            t.insert("at_bound".into(), Value::Boolean(true));
+        }
+        if p.name == "m1" {
+            t.insert(
+                "note".into(),
+                Value::String(
+                    "weakly identifiable: m1 enters only through a, with sensitivity c1^2".into(),
+                ),
+            );
+        }
+        fit.insert(p.name.into(), Value::Table(t));
+    }
+    let mut corr = Table::new();
+    corr.insert(
+        "names".into(),
+        Value::Array(
+            PARAM_NAMES
+                .iter()
+                .map(|n| Value::String((*n).into()))
+                .collect(),
+        ),
+    );
+    let rows = (0..report.correlation.nrows())
+        .map(|r| {
+            let row: Vec<f64> = (0..report.correlation.ncols())
+                .map(|c| {
+                    let x = report.correlation[(r, c)];
+                    // TOML has nan, but a reader may not: write 0 for undefined entries.
+                    if x.is_finite() {
+                        (x * 1e4).round() / 1e4
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            floats(&row)
+        })
+        .collect();
+    corr.insert("matrix".into(), Value::Array(rows));
+    fit.insert("correlation".into(), Value::Table(corr));
+    FittedParams {
+        m1: Some(v[0]),
+        m2: Some(v[1]),
+        m4: Some(v[2]),
+        fc1: Some(v[3]),
+        fc2: Some(v[4]),
+        fs1: Some(v[5]),
+        fs2: Some(v[6]),
+        fv1: Some(v[7]),
+        fv2: Some(v[8]),
+        ws: Some(v[9]),
+        d: Some(v[10]),
+        c: Some(v[11]),
+        l: Some(v[12]),
+        fit: Some(fit),
+    }
+}
+
+fn floats(v: &[f64]) -> Value {
+    Value::Array(v.iter().map(|x| Value::Float(*x)).collect())
+}
+
+/// Serialise a fitted-parameter file.
+pub fn fitted_toml(params: &FittedParams) -> Result<String, IdentifyError> {
+    toml::to_string(params).map_err(|e| IdentifyError::setting("fitted parameters", e.to_string()))
+}
+
+/// Write `contents` to `path` atomically: into a temporary file in the same folder, synced,
+/// then renamed over `path`. On any error the temporary file is removed and `path` is left
+/// as it was.
+pub fn write_atomically(path: &Path, contents: &[u8]) -> Result<(), IdentifyError> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| IdentifyError::io(path, "not a file name"))?
+        .to_string_lossy()
+        .into_owned();
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(contents)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        IdentifyError::io(path, e)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_replaces_or_leaves_nothing() {
+        let dir = std::env::temp_dir().join(format!("scara-identify-out-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("fitted.toml");
+        write_atomically(&path, b"m1 = 0.5\n").unwrap();
+        write_atomically(&path, b"m1 = 0.6\n").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "m1 = 0.6\n");
+        // A folder that does not exist: an error, and nothing left behind.
+        let bad = dir.join("missing").join("fitted.toml");
+        let e = write_atomically(&bad, b"x").unwrap_err();
+        assert!(e.to_string().contains("fitted.toml"), "{e}");
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(left.len(), 1, "only fitted.toml remains");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,38 @@
+//! `scara fmu`: package the plant, controller and reference as FMI 2.0 co-simulation FMUs,
+//! and the closed loop as an SSP.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use crate::scenario::load_robot;
+
+/// Write ScaraPlant.fmu, ScaraController.fmu, ScaraReference.fmu and ScaraClosedLoop.ssp.
+#[derive(Debug, clap::Args)]
+pub struct FmuArgs {
+    /// Directory to write the archives into (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Fitted parameters (TOML, as written by identification): they become the start
+    /// values of the plant's parameters and of the controller's nominal model.
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Robot description (TOML) to start from instead of the paper's Table 1.
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<PathBuf>,
+}
+
+/// Package the FMUs. The shared libraries are the `lib<modelIdentifier>.so` files that
+/// `cargo build --release --workspace` puts beside the `scara` executable.
+pub fn run(args: &FmuArgs) -> Result<()> {
+    let robot = load_robot(args.robot.as_deref(), args.params.as_deref())?;
+    let exe = std::env::current_exe().context("cannot locate the scara executable")?;
+    let lib_dir = exe
+        .parent()
+        .context("the scara executable has no parent directory")?;
+    let packaged = scara_fmu::package::build_fmus(&args.out, &robot, lib_dir)?;
+    for path in packaged.fmus.iter().chain([&packaged.ssp]) {
+        println!("{}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,438 @@
+//! `scara identify`, `scara synth`, `scara excite`: the identification workflow on the
+//! command line. The methods live in `scara-identify`; this file reads arguments, shows
+//! progress and writes files.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use scara_identify::{
+    demo_truth, design, fitted_params, fitted_toml, identify, standard_excitation, synthesize,
+    write_atomically, ColumnMap, CurrentScaling, ExciteSettings, ExperimentLog, FitReport,
+    FitSettings, LogOptions, SynthSettings, TorqueComparison, PARAM_NAMES,
+};
+use scara_models::RobotParams;
+
+use crate::plot::{panels, Panel, Series};
+
+/// Fit friction and nominal masses from experiment logs.
+#[derive(Debug, clap::Args)]
+pub struct IdentifyArgs {
+    /// Experiment logs (CSV: time, q1, q2, tau1, tau2; optional dq1, dq2), fitted together.
+    #[arg(required = true, value_name = "LOG.csv")]
+    pub logs: Vec<PathBuf>,
+    /// A held-out log: the fitted model's residual on it is reported.
+    #[arg(long, value_name = "HELDOUT.csv")]
+    pub validate: Option<PathBuf>,
+    /// Robot file with the CAD geometry and inertias (default: the paper's Table 1).
+    #[arg(long, value_name = "robot.toml")]
+    pub robot: Option<PathBuf>,
+    /// Where to write the fitted parameters (the `--params` format).
+    #[arg(long, value_name = "fitted.toml")]
+    pub out: PathBuf,
+    /// Folder for report.md and PNG plots of measured against predicted torque.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+    /// Angles (and velocities) in the logs are in degrees.
+    #[arg(long)]
+    pub degrees: bool,
+    /// Column names, as canonical=name pairs: `time=t,q1=theta1,tau1=T1`.
+    #[arg(long, value_name = "MAP")]
+    pub columns: Option<String>,
+    /// Read motor currents i1, i2 instead of torques; needs --torque-constant and --gear-ratio.
+    #[arg(long, requires_all = ["torque_constant", "gear_ratio"])]
+    pub currents: bool,
+    /// Motor torque constants k1,k2 (N·m/A), with --currents.
+    #[arg(long, value_name = "K1,K2", value_delimiter = ',', num_args = 2)]
+    pub torque_constant: Option<Vec<f64>>,
+    /// Gear ratios n1,n2 (motor turns per joint turn), with --currents.
+    #[arg(long, value_name = "N1,N2", value_delimiter = ',', num_args = 2)]
+    pub gear_ratio: Option<Vec<f64>>,
+    /// Cut-off of the zero-phase position filter before differentiation (Hz).
+    #[arg(long, default_value_t = FitSettings::default().position_cutoff)]
+    pub position_cutoff: f64,
+    /// Cut-off of the parallel filter on measured and predicted torque (Hz).
+    #[arg(long, default_value_t = FitSettings::default().torque_cutoff)]
+    pub torque_cutoff: f64,
+}
+
+/// Write closed-loop experiment logs of a robot with known true parameters.
+#[derive(Debug, clap::Args)]
+pub struct SynthArgs {
+    /// Output folder: train.csv, validate.csv (held out), truth.toml.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Length of each log (s).
+    #[arg(long, default_value_t = 20.0)]
+    pub duration: f64,
+    /// Seed of the torque noise (the validation log uses seed + 1).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The true robot (default: a built-in robot 10–30 % away from the paper's).
+    #[arg(long, value_name = "truth.toml")]
+    pub truth: Option<PathBuf>,
+    /// Standard deviation of the torque noise (N·m).
+    #[arg(long, value_name = "SIGMA", default_value_t = 0.005)]
+    pub torque_noise: f64,
+    /// Encoder counts per revolution (0: exact angles).
+    #[arg(long, value_name = "N", default_value_t = 1 << 17)]
+    pub encoder_counts: u64,
+}
+
+/// Write a Fourier-series excitation trajectory with a well-conditioned regressor.
+#[derive(Debug, clap::Args)]
+pub struct ExciteArgs {
+    /// Output CSV: time, qd1, qd2, dqd1, dqd2, ddqd1, ddqd2.
+    #[arg(long, value_name = "traj.csv")]
+    pub out: PathBuf,
+    /// Length (s).
+    #[arg(long, default_value_t = 20.0)]
+    pub duration: f64,
+    /// Harmonics per joint.
+    #[arg(long, default_value_t = 5)]
+    pub harmonics: usize,
+    /// Base frequency (Hz).
+    #[arg(long, default_value_t = 0.1)]
+    pub base_freq: f64,
+    /// Largest |angle| per joint, q1,q2 (rad).
+    #[arg(long, value_name = "Q1,Q2", value_delimiter = ',', num_args = 2, default_values_t = ExciteSettings::default().position_limit)]
+    pub position_limit: Vec<f64>,
+    /// Largest |velocity| per joint, v1,v2 (rad/s).
+    #[arg(long, value_name = "V1,V2", value_delimiter = ',', num_args = 2, default_values_t = ExciteSettings::default().velocity_limit)]
+    pub velocity_limit: Vec<f64>,
+    /// Seed of the design's random start.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Robot file for the regressor (default: the paper's Table 1).
+    #[arg(long, value_name = "robot.toml")]
+    pub robot: Option<PathBuf>,
+    /// Sampling rate of the CSV (Hz).
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate: f64,
+}
+
+fn robot_of(path: &Option<PathBuf>) -> Result<RobotParams> {
+    Ok(match path {
+        Some(p) => RobotParams::from_toml_file(p)?,
+        None => RobotParams::default(),
+    })
+}
+
+fn pair(v: &Option<Vec<f64>>, name: &str) -> Result<[f64; 2]> {
+    match v.as_deref() {
+        Some([a, b]) => Ok([*a, *b]),
+        _ => bail!("--{name} needs two values"),
+    }
+}
+
+fn spinner(message: &str) -> ProgressBar {
+    let bar = ProgressBar::new(100);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg:12} [{bar:30}] {percent:>3} %")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(message.to_owned());
+    bar
+}
+
+/// `scara identify`.
+pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
+    let robot = robot_of(&args.robot)?;
+    let options = LogOptions {
+        degrees: args.degrees,
+        columns: match &args.columns {
+            Some(spec) => ColumnMap::parse(spec)?,
+            None => ColumnMap::default(),
+        },
+        currents: if args.currents {
+            Some(CurrentScaling {
+                torque_constant: pair(&args.torque_constant, "torque-constant")?,
+                gear_ratio: pair(&args.gear_ratio, "gear-ratio")?,
+            })
+        } else {
+            None
+        },
+        ..LogOptions::default()
+    };
+    // Everything is read and checked before anything is written.
+    let logs = args
+        .logs
+        .iter()
+        .map(|p| ExperimentLog::read(p, &options))
+        .collect::<Result<Vec<_>, _>>()?;
+    let validation = args
+        .validate
+        .as_ref()
+        .map(|p| ExperimentLog::read(p, &options))
+        .transpose()?;
+    let settings = FitSettings {
+        position_cutoff: args.position_cutoff,
+        torque_cutoff: args.torque_cutoff,
+        ..FitSettings::default()
+    };
+    let bar = spinner("prepare");
+    let progress = |stage: &str, fraction: f64| {
+        bar.set_message(stage.to_owned());
+        bar.set_position((fraction * 100.0) as u64);
+    };
+    let result = identify(&logs, validation.as_ref(), &robot, &settings, &progress);
+    bar.finish_and_clear();
+    let (report, data, held_out) = result?;
+    let text = fitted_toml(&fitted_params(&report))?;
+    write_atomically(&args.out, text.as_bytes())?;
+    println!("{}", summary(&report));
+    println!("wrote {}", args.out.display());
+    if let Some(dir) = &args.report {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
+        let fitted = data.comparison(&report.estimate);
+        for (k, c) in fitted.iter().enumerate() {
+            plot_comparison(&dir.join(format!("fit-{}.png", k + 1)), c)?;
+        }
+        let validated = held_out.map(|v| v.comparison(&report.estimate));
+        if let Some(v) = validated.as_ref().and_then(|v| v.first()) {
+            plot_comparison(&dir.join("validation.png"), v)?;
+        }
+        let md = report_markdown(&report, &args.logs, args.validate.as_deref(), fitted.len());
+        write_atomically(&dir.join("report.md"), md.as_bytes())?;
+        println!("wrote {}", dir.join("report.md").display());
+    }
+    Ok(())
+}
+
+fn summary(report: &FitReport) -> String {
+    let mut s = format!(
+        "status {}; {} residuals; regressor condition number {:.1}; RMS residual {:.4} / {:.4} N·m",
+        report.status.name(),
+        report.residuals,
+        report.condition_number,
+        report.rms[0],
+        report.rms[1]
+    );
+    if let Some(v) = report.validation_rms {
+        let _ = write!(s, "; validation {:.4} / {:.4} N·m", v[0], v[1]);
+    }
+    for p in &report.parameters {
+        let _ = write!(
+            s,
+            "\n  {:4} = {:10.5} ± {:.5} {}",
+            p.name, p.value, p.std_error, p.unit
+        );
+    }
+    s
+}
+
+fn plot_comparison(path: &Path, c: &TorqueComparison) -> Result<()> {
+    let mut list = Vec::new();
+    for i in 0..2 {
+        let at = |v: &[f64]| {
+            c.time
+                .iter()
+                .copied()
+                .zip(v.iter().copied())
+                .collect::<Vec<_>>()
+        };
+        list.push(Panel {
+            title: format!("{}: joint {} torque, filtered", c.file, i + 1),
+            y_label: "torque (N·m)".to_owned(),
+            series: vec![
+                Series::new("measured", at(&c.measured[i])),
+                Series::new("predicted", at(&c.predicted[i])),
+            ],
+        });
+        let residual: Vec<f64> = c.measured[i]
+            .iter()
+            .zip(&c.predicted[i])
+            .map(|(m, p)| m - p)
+            .collect();
+        list.push(Panel {
+            title: format!("joint {} residual (measured − predicted)", i + 1),
+            y_label: "torque (N·m)".to_owned(),
+            series: vec![Series::new("residual", at(&residual))],
+        });
+    }
+    panels(path, &list)
+}
+
+fn report_markdown(
+    report: &FitReport,
+    logs: &[PathBuf],
+    validate: Option<&Path>,
+    plots: usize,
+) -> String {
+    let mut s = String::from("# Identification report\n\n");
+    let _ = writeln!(
+        s,
+        "Logs fitted: {}.",
+        logs.iter()
+            .map(|p| format!("`{}`", p.display()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    if let Some(v) = validate {
+        let _ = writeln!(s, "Held-out log: `{}`.", v.display());
+    }
+    let _ = writeln!(
+        s,
+        "\nStatus: **{}**. {} residuals, {} cost evaluations. Condition number of the \
+         column-scaled regressor: {:.1}.\n",
+        report.status.name(),
+        report.residuals,
+        report.evaluations,
+        report.condition_number
+    );
+    s += "| parameter | value | std. error | 95 % interval | unit | note |\n|---|---|---|---|---|---|\n";
+    for p in &report.parameters {
+        let mut note = Vec::new();
+        if p.name == "m1" {
+            note.push("weakly identifiable (enters only through a, sensitivity c1²)");
+        }
+        if p.at_bound {
+            note.push("at a bound; interval ignores it");
+        }
+        if p.relative_error() > 0.1 {
+            note.push("poorly determined (> 10 %)");
+        }
+        let _ = writeln!(
+            s,
+            "| {} | {:.5} | {:.5} | [{:.5}, {:.5}] | {} | {} |",
+            p.name,
+            p.value,
+            p.std_error,
+            p.ci95.0,
+            p.ci95.1,
+            p.unit,
+            note.join("; ")
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nRMS of the filtered torque residual: joint 1 {:.5} N·m, joint 2 {:.5} N·m.",
+        report.rms[0], report.rms[1]
+    );
+    if let Some(v) = report.validation_rms {
+        let _ = writeln!(
+            s,
+            "On the held-out log: joint 1 {:.5} N·m, joint 2 {:.5} N·m.",
+            v[0], v[1]
+        );
+    }
+    s += "\n## How to read this\n\n";
+    s += "- The masses are identifiable because the CAD geometry and inertias (I1, I2, m3, c1, \
+          c2, l1, l2, l3) are taken as known; without them only the base parameters a, b, δ \
+          would be.\n";
+    let _ = writeln!(
+        s,
+        "- d and c enter only through |d + c| and |d − c|: swapping them gives the same \
+         torques. They are reported with c ≥ d; this fit {}.",
+        if report.swapped_dc {
+            "ended with d > c and swapped them"
+        } else {
+            "needed no swap"
+        }
+    );
+    s += "- Standard errors come from the Jacobian at the optimum with a batch-means sandwich \
+          covariance (residuals are correlated after filtering). They cover noise, not the \
+          model error of the inverse-dynamics fit, which can bias ωs, d, c, l by a few per cent.\n";
+    s += "\n## Correlation matrix\n\n|   |";
+    for n in PARAM_NAMES {
+        let _ = write!(s, " {n} |");
+    }
+    s += "\n|---|";
+    s += &"---|".repeat(PARAM_NAMES.len());
+    s += "\n";
+    for (r, n) in PARAM_NAMES.iter().enumerate() {
+        let _ = write!(s, "| {n} |");
+        for c in 0..PARAM_NAMES.len() {
+            let _ = write!(s, " {:.2} |", report.correlation[(r, c)]);
+        }
+        s += "\n";
+    }
+    s += "\n## Plots\n\n";
+    for k in 1..=plots {
+        let _ = writeln!(s, "![fit {k}](fit-{k}.png)\n");
+    }
+    if report.validation_rms.is_some() {
+        s += "![validation](validation.png)\n";
+    }
+    s
+}
+
+/// `scara synth`.
+pub fn run_synth(args: &SynthArgs) -> Result<()> {
+    let truth = match &args.truth {
+        Some(p) => RobotParams::from_toml_file(p)?,
+        None => demo_truth(),
+    };
+    let settings = SynthSettings {
+        duration: args.duration,
+        seed: args.seed,
+        truth,
+        torque_noise: args.torque_noise,
+        encoder_counts: (args.encoder_counts > 0).then_some(args.encoder_counts),
+        ..SynthSettings::default()
+    };
+    let bar = spinner("simulate");
+    let train = synthesize(&settings, &standard_excitation(0), "train.csv");
+    bar.set_position(50);
+    let held_out = SynthSettings {
+        seed: args.seed.wrapping_add(1),
+        ..settings.clone()
+    };
+    let validate = synthesize(&held_out, &standard_excitation(1), "validate.csv");
+    bar.finish_and_clear();
+    let (train, validate) = (train?, validate?);
+    std::fs::create_dir_all(&args.out).with_context(|| format!("{}", args.out.display()))?;
+    for (name, log) in [("train.csv", &train), ("validate.csv", &validate)] {
+        let mut buf = Vec::new();
+        log.write_csv(&mut buf)?;
+        write_atomically(&args.out.join(name), &buf)?;
+    }
+    let truth_text = toml::to_string(&settings.truth)?;
+    write_atomically(&args.out.join("truth.toml"), truth_text.as_bytes())?;
+    println!(
+        "wrote {}/train.csv, validate.csv ({} s each, PID, {} counts/rev, σ = {} N·m) and truth.toml",
+        args.out.display(),
+        args.duration,
+        args.encoder_counts,
+        args.torque_noise
+    );
+    Ok(())
+}
+
+/// `scara excite`.
+pub fn run_excite(args: &ExciteArgs) -> Result<()> {
+    let robot = robot_of(&args.robot)?;
+    let settings = ExciteSettings {
+        harmonics: args.harmonics,
+        base_freq: args.base_freq,
+        position_limit: pair(&Some(args.position_limit.clone()), "position-limit")?,
+        velocity_limit: pair(&Some(args.velocity_limit.clone()), "velocity-limit")?,
+        seed: args.seed,
+        ..ExciteSettings::default()
+    };
+    if !(args.duration.is_finite() && args.duration > 0.0) {
+        bail!("--duration must be positive");
+    }
+    if !(args.rate.is_finite() && args.rate > 0.0) {
+        bail!("--rate must be positive");
+    }
+    let bar = spinner("design");
+    let excitation = design(&settings, &robot);
+    bar.finish_and_clear();
+    let excitation = excitation?;
+    let mut buf = Vec::new();
+    scara_identify::excite::write_csv(&excitation.series, args.duration, args.rate, &mut buf)?;
+    write_atomically(&args.out, &buf)?;
+    println!(
+        "wrote {}: condition number {:.1}, peak |q| {:.3} / {:.3} rad, peak |dq| {:.3} / {:.3} rad/s",
+        args.out.display(),
+        excitation.condition_number,
+        excitation.peak_position[0],
+        excitation.peak_position[1],
+        excitation.peak_velocity[0],
+        excitation.peak_velocity[1]
+    );
+    Ok(())
+}
