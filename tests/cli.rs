@@ -285,3 +285,55 @@ fn reproduce_writes_report_and_figures() {
         );
     }
 }
+
+#[test]
+fn demo_identifies_packages_and_runs_the_fmus() {
+    let dir = scratch("demo");
+    let o = scara(&["demo", "--out", dir.to_str().unwrap(), "--duration", "4"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "logs/train.csv",
+        "logs/validate.csv",
+        "logs/truth.toml",
+        "fitted.toml",
+        "identify/report.md",
+        "fmu/ScaraPlant.fmu",
+        "fmu/ScaraController.fmu",
+        "fmu/ScaraReference.fmu",
+        "fmu/ScaraClosedLoop.ssp",
+        "demo_tracking.png",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let fitted = fs::read_to_string(dir.join("fitted.toml")).unwrap();
+    let m4: f64 = fitted
+        .lines()
+        .find_map(|l| l.strip_prefix("m4 = "))
+        .expect("m4 in fitted.toml")
+        .trim()
+        .parse()
+        .unwrap();
+    assert!((m4 - 3.35).abs() < 0.05 * 3.35, "m4 = {m4}, truth 3.35");
+
+    // The loop through the FMUs reproduces the in-process loop.
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    let gap: f64 = report
+        .split("differs from it by at most ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .expect("FMU gap stated")
+        .parse()
+        .unwrap();
+    assert!(gap < 1e-9, "FMU loop differs from in-process by {gap} rad");
+}
+
+#[test]
+fn demo_rejects_a_negative_duration() {
+    let dir = scratch("demo-bad");
+    let o = scara(&["demo", "--out", dir.to_str().unwrap(), "--duration", "-2"]);
+    assert_one_line_error(&o, "--duration");
+    assert!(
+        !dir.join("logs").exists(),
+        "nothing is written before the check"
+    );
+}

@@ -82,6 +82,15 @@ pub enum FmuError {
         /// What is wrong, naming the variable.
         message: String,
     },
+    /// An archive that cannot be imported (by [`crate::import`]), or a call on an imported
+    /// instance that failed.
+    #[error("{file}: {message}")]
+    Import {
+        /// The archive, folder or model concerned.
+        file: String,
+        /// What went wrong.
+        message: String,
+    },
     /// A file or directory that cannot be read or written (packaging).
     #[error("{path}: {message}")]
     Io {

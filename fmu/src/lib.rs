@@ -8,12 +8,15 @@
 //! [`export_fmi2!`] macro expands, in the three cdylib crates `fmu/plant`,
 //! `fmu/controller` and `fmu/reference`, into every `fmi2*` function of the common and
 //! co-simulation API, each checked against its bindgen type from the FMI 2.0 headers
-//! (`fmi-sys`). [`package::build_fmus`] writes the `.fmu` archives and the `.ssp`.
+//! (`fmi-sys`). [`package::build_fmus`] writes the `.fmu` archives and the `.ssp`;
+//! [`import`] loads an archive back and drives it through the C interface.
 
 pub mod description;
 pub mod error;
 #[allow(unsafe_code)]
 pub mod export;
+#[allow(unsafe_code)]
+pub mod import;
 pub mod instance;
 pub mod model;
 pub mod models;

@@ -1,5 +1,6 @@
 //! `scara`: simulate the SCARA arm under the paper's controllers and reproduce its study.
 
+mod demo;
 mod fmu_cmd;
 mod identify_cmd;
 mod output;
@@ -23,6 +24,9 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The whole workflow on a built-in robot: synthesize logs, identify, build FMUs with the
+    /// fitted parameters, run the closed loop through them, and write one report.
+    Demo(demo::DemoArgs),
     /// Run one closed loop, print its metrics, write its trajectory and plot.
     Simulate(simulate::SimulateArgs),
     /// Run the paper's simulation study and write a report beside the paper's figures.
@@ -43,6 +47,7 @@ fn main() -> ExitCode {
         Err(e) => return usage_error(e),
     };
     let result = match &cli.command {
+        Command::Demo(args) => demo::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Fmu(args) => fmu_cmd::run(args),
