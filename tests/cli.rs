@@ -337,3 +337,20 @@ fn demo_rejects_a_negative_duration() {
         "nothing is written before the check"
     );
 }
+
+#[test]
+fn fmu_with_bad_params_writes_no_archive() {
+    let dir = scratch("fmu-bad");
+    let params = dir.join("fitted.toml");
+    fs::write(&params, "m4 = -1.0\n").unwrap();
+    let out = dir.join("fmu");
+    let o = scara(&[
+        "fmu",
+        "--out",
+        out.to_str().unwrap(),
+        "--params",
+        params.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "m4");
+    assert!(!out.join("ScaraPlant.fmu").exists());
+}

@@ -246,26 +246,38 @@ fn fmu_metrics(rows: &[FmuRow], duration: f64) -> Result<TrackingMetrics> {
     Ok(TrackingMetrics::new(&t, [&e1, &e2], last_half(duration))?)
 }
 
+/// The figure leaves out the first second: the initial error of 0.1 rad would hide the
+/// differences between the runs.
+const PLOT_FROM: f64 = 1.0;
+
 fn plot_runs(path: &Path, runs: &Runs) -> Result<()> {
+    let late = |points: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+        points.into_iter().filter(|p| p.0 >= PLOT_FROM).collect()
+    };
     let panels: Vec<Panel> = (0..2)
         .map(|i| Panel {
-            title: format!("NRC tracking error on the sinusoid, joint {}", i + 1),
+            title: format!(
+                "NRC tracking error on the sinusoid after t = {PLOT_FROM} s, joint {}",
+                i + 1
+            ),
             y_label: "e (deg)".into(),
             series: vec![
                 Series::new(
                     "true robot, paper's nominal model",
-                    plot::curve(&runs.truth_paper, |s| s.error()[i] * DEG),
+                    late(plot::curve(&runs.truth_paper, |s| s.error()[i] * DEG)),
                 ),
                 Series::new(
                     "true robot, fitted nominal model",
-                    plot::curve(&runs.truth_fitted, |s| s.error()[i] * DEG),
+                    late(plot::curve(&runs.truth_fitted, |s| s.error()[i] * DEG)),
                 ),
                 Series::new(
                     "FMUs (fitted plant and controller)",
-                    runs.through_fmus
-                        .iter()
-                        .map(|r| (r.t, (r.q[i] - r.qd[i]) * DEG))
-                        .collect(),
+                    late(
+                        runs.through_fmus
+                            .iter()
+                            .map(|r| (r.t, (r.q[i] - r.qd[i]) * DEG))
+                            .collect(),
+                    ),
                 ),
             ],
         })
