@@ -1,26 +1,23 @@
 //! Cost of the FMI boundary: the paper's 10 s sinusoid under NRC (1 ms communication step,
-//! 0.1 ms RK4 steps) driven through the C interface of the built `ScaraPlant` and
-//! `ScaraController` shared libraries (loaded with libloading), next to the in-process
-//! `scara_models::simulate` of the same work.
+//! 0.1 ms RK4 steps) driven through the C interface of the packaged `ScaraPlant` and
+//! `ScaraController` FMUs (opened with [`scara_fmu::import`], as an importer would), next to
+//! the in-process `scara_models::simulate` of the same work.
 //!
 //! Needs the release libraries: `cargo build --release --workspace`, then
 //! `cargo bench -p scara-fmu --bench fmi_boundary`. `SCARA_FMU_LIB_DIR` overrides where
 //! the `lib<id>.so` files are looked for (default: the target directory of the bench).
-#![allow(unsafe_code, missing_docs)]
+#![allow(missing_docs)]
 
-use std::ffi::CString;
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, Criterion};
 use nalgebra::Vector2;
-use scara_fmu::models::{ControllerFmu, PlantFmu};
-use scara_fmu::sys::*;
-use scara_fmu::FmuModel;
+use scara_fmu::import::FmuArchive;
 use scara_models::{
-    simulate, state, ControlLaw, ControlLawKind, NominalModel, Plant, Reference, Sinusoid,
-    StepSettings,
+    simulate, state, ControlLaw, ControlLawKind, NominalModel, Plant, Reference, RobotParams,
+    Sinusoid, StepSettings,
 };
 
 const STEP: f64 = 1e-3;
@@ -38,89 +35,22 @@ fn lib_dir() -> PathBuf {
         .to_path_buf()
 }
 
-/// The functions of one loaded FMU binary, resolved once.
-struct Library {
-    _lib: libloading::Library,
-    instantiate: unsafe extern "C" fn(
-        fmi2String,
-        fmi2Type,
-        fmi2String,
-        fmi2String,
-        *const fmi2CallbackFunctions,
-        fmi2Boolean,
-        fmi2Boolean,
-    ) -> fmi2Component,
-    free: unsafe extern "C" fn(fmi2Component),
-    setup:
-        unsafe extern "C" fn(fmi2Component, fmi2Boolean, f64, f64, fmi2Boolean, f64) -> fmi2Status,
-    enter: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    exit: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    set_real: unsafe extern "C" fn(fmi2Component, *const u32, usize, *const f64) -> fmi2Status,
-    get_real: unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut f64) -> fmi2Status,
-    do_step: unsafe extern "C" fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status,
-}
-
-macro_rules! symbol {
-    ($lib:expr, $ty:ty, $name:literal) => {{
-        let f: libloading::Symbol<$ty> =
-            unsafe { $lib.get($name) }.unwrap_or_else(|e| panic!("{e}"));
-        (*f).expect("non-null function")
-    }};
-}
-
-impl Library {
-    fn load(id: &str) -> Self {
-        let path =
-            scara_fmu::package::find_library(&lib_dir(), id).unwrap_or_else(|e| panic!("{e}"));
-        let lib = unsafe { libloading::Library::new(&path) }.expect("load FMU binary");
-        Self {
-            instantiate: symbol!(lib, fmi2InstantiateTYPE, b"fmi2Instantiate\0"),
-            free: symbol!(lib, fmi2FreeInstanceTYPE, b"fmi2FreeInstance\0"),
-            setup: symbol!(lib, fmi2SetupExperimentTYPE, b"fmi2SetupExperiment\0"),
-            enter: symbol!(
-                lib,
-                fmi2EnterInitializationModeTYPE,
-                b"fmi2EnterInitializationMode\0"
-            ),
-            exit: symbol!(
-                lib,
-                fmi2ExitInitializationModeTYPE,
-                b"fmi2ExitInitializationMode\0"
-            ),
-            set_real: symbol!(lib, fmi2SetRealTYPE, b"fmi2SetReal\0"),
-            get_real: symbol!(lib, fmi2GetRealTYPE, b"fmi2GetReal\0"),
-            do_step: symbol!(lib, fmi2DoStepTYPE, b"fmi2DoStep\0"),
-            _lib: lib,
-        }
-    }
-
-    fn start(&self, name: &str, guid: &str) -> fmi2Component {
-        let (name, guid) = (CString::new(name).unwrap(), CString::new(guid).unwrap());
-        let c = unsafe {
-            (self.instantiate)(
-                name.as_ptr(),
-                fmi2Type_fmi2CoSimulation,
-                guid.as_ptr(),
-                std::ptr::null(),
-                std::ptr::null(),
-                0,
-                0,
-            )
-        };
-        assert!(!c.is_null(), "fmi2Instantiate failed");
-        c
-    }
-
-    fn ok(status: fmi2Status) {
-        assert_eq!(status, fmi2Status_fmi2OK);
-    }
-}
-
-fn vr<M: FmuModel>(name: &str) -> u32 {
-    M::variables()
-        .iter()
-        .position(|v| v.name == name)
-        .expect(name) as u32
+/// Package the paper's plant and controller FMUs into a scratch folder and open them.
+fn archives() -> (FmuArchive, FmuArchive) {
+    let dir = std::env::temp_dir().join(format!("scara-fmi-bench-{}", std::process::id()));
+    let packaged = scara_fmu::package::build_fmus(&dir, &RobotParams::default(), &lib_dir())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let open = |id: &str| {
+        let path = packaged
+            .fmus
+            .iter()
+            .find(|p| p.ends_with(format!("{id}.fmu")))
+            .expect("packaged");
+        FmuArchive::open(path).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let fmus = (open("ScaraPlant"), open("ScaraController"));
+    let _ = std::fs::remove_dir_all(&dir);
+    fmus
 }
 
 fn x0() -> [f64; 4] {
@@ -145,63 +75,49 @@ fn in_process() -> f64 {
 
 /// The same loop through the C interface: the reference is evaluated in Rust, as
 /// `simulate` does; plant and controller are FMUs.
-fn through_fmi(plant: &Library, controller: &Library) -> f64 {
-    let pc = plant.start("plant", &scara_fmu::description::guid(&PlantFmu::default()));
-    let cc = controller.start(
-        "controller",
-        &scara_fmu::description::guid(&ControllerFmu::default()),
-    );
-    let starts: Vec<u32> = ["q1_start", "q2_start", "dq1_start", "dq2_start"]
-        .map(vr::<PlantFmu>)
-        .to_vec();
-    let outputs: Vec<u32> = ["q1", "q2", "dq1", "dq2"].map(vr::<PlantFmu>).to_vec();
-    let tau_in: Vec<u32> = ["tau1", "tau2"].map(vr::<PlantFmu>).to_vec();
-    let tau_out: Vec<u32> = ["tau1", "tau2"].map(vr::<ControllerFmu>).to_vec();
-    let inputs: Vec<u32> = [
-        "q1", "q2", "dq1", "dq2", "qd1", "qd2", "dqd1", "dqd2", "ddqd1", "ddqd2",
-    ]
-    .map(vr::<ControllerFmu>)
-    .to_vec();
-    let reference = Sinusoid::default();
-    let mut y = [0.0; 4];
-    unsafe {
-        for (lib, c) in [(plant, pc), (controller, cc)] {
-            Library::ok((lib.setup)(c, 0, 0.0, 0.0, 0, 0.0));
-            Library::ok((lib.enter)(c));
-        }
-        Library::ok((plant.set_real)(pc, starts.as_ptr(), 4, x0().as_ptr()));
-        for (lib, c) in [(plant, pc), (controller, cc)] {
-            Library::ok((lib.exit)(c));
-        }
-        let mut u = [0.0; 10];
-        let mut tau = [0.0; 2];
+fn through_fmi(plant: &FmuArchive, controller: &FmuArchive) -> f64 {
+    let run = || -> Result<f64, scara_fmu::FmuError> {
+        let duration = STEP * STEPS as f64;
+        let mut p = plant.instantiate("plant", 0.0, duration)?;
+        let mut c = controller.instantiate("controller", 0.0, duration)?;
+        let vrs = |s: &scara_fmu::import::Slave, names: &[&str]| -> Vec<u32> {
+            names.iter().map(|n| s.vr(n).expect(n)).collect()
+        };
+        let starts = vrs(&p, &["q1_start", "q2_start", "dq1_start", "dq2_start"]);
+        let outputs = vrs(&p, &["q1", "q2", "dq1", "dq2"]);
+        let tau_in = vrs(&p, &["tau1", "tau2"]);
+        let tau_out = vrs(&c, &["tau1", "tau2"]);
+        let inputs = vrs(
+            &c,
+            &[
+                "q1", "q2", "dq1", "dq2", "qd1", "qd2", "dqd1", "dqd2", "ddqd1", "ddqd2",
+            ],
+        );
+        p.set_real(&starts, &x0())?;
+        p.exit_initialization()?;
+        c.exit_initialization()?;
+        let reference = Sinusoid::default();
+        let (mut y, mut u, mut tau) = ([0.0; 4], [0.0; 10], [0.0; 2]);
         for k in 0..STEPS {
             let t = k as f64 * STEP;
-            Library::ok((plant.get_real)(pc, outputs.as_ptr(), 4, y.as_mut_ptr()));
+            p.get_real(&outputs, &mut y)?;
             let r = reference.sample(t);
             u[..4].copy_from_slice(&y);
             u[4..].copy_from_slice(&[r.q[0], r.q[1], r.dq[0], r.dq[1], r.ddq[0], r.ddq[1]]);
-            Library::ok((controller.set_real)(cc, inputs.as_ptr(), 10, u.as_ptr()));
-            Library::ok((controller.get_real)(
-                cc,
-                tau_out.as_ptr(),
-                2,
-                tau.as_mut_ptr(),
-            ));
-            Library::ok((plant.set_real)(pc, tau_in.as_ptr(), 2, tau.as_ptr()));
-            Library::ok((plant.do_step)(pc, t, STEP, 0));
-            Library::ok((controller.do_step)(cc, t, STEP, 0));
+            c.set_real(&inputs, &u)?;
+            c.get_real(&tau_out, &mut tau)?;
+            p.set_real(&tau_in, &tau)?;
+            p.do_step(t, STEP)?;
+            c.do_step(t, STEP)?;
         }
-        Library::ok((plant.get_real)(pc, outputs.as_ptr(), 4, y.as_mut_ptr()));
-        (plant.free)(pc);
-        (controller.free)(cc);
-    }
-    y[0]
+        p.get_real(&outputs, &mut y)?;
+        Ok(y[0])
+    };
+    run().unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn bench(c: &mut Criterion) {
-    let plant = Library::load("ScaraPlant");
-    let controller = Library::load("ScaraController");
+    let (plant, controller) = archives();
     // Same work, same answer.
     let (a, b) = (in_process(), through_fmi(&plant, &controller));
     assert!((a - b).abs() < 1e-9, "in-process q1 {a} vs FMI {b}");
@@ -218,22 +134,21 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-/// Best of `n` runs (s).
-fn best_of(n: usize, mut f: impl FnMut() -> f64) -> f64 {
-    (0..n)
-        .map(|_| {
-            let start = Instant::now();
-            black_box(f());
-            start.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
+/// Time `f` once (s).
+fn timed(f: impl FnOnce() -> f64) -> f64 {
+    let start = Instant::now();
+    black_box(f());
+    start.elapsed().as_secs_f64()
 }
 
+/// Best of 15 runs of each, interleaved so that both see the same machine load.
 fn summary() {
-    let plant = Library::load("ScaraPlant");
-    let controller = Library::load("ScaraController");
-    let inside = best_of(15, in_process);
-    let through = best_of(15, || through_fmi(&plant, &controller));
+    let (plant, controller) = archives();
+    let (mut inside, mut through) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..15 {
+        inside = inside.min(timed(in_process));
+        through = through.min(timed(|| through_fmi(&plant, &controller)));
+    }
     println!(
         "10 s sinusoid, {STEPS} communication steps: in-process {:.2} ms ({:.2} us/step), \
          FMI C interface {:.2} ms ({:.2} us/step), ratio {:.3} (boundary adds {:+.1} %)",
