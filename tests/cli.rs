@@ -354,3 +354,56 @@ fn fmu_with_bad_params_writes_no_archive() {
     assert_one_line_error(&o, "m4");
     assert!(!out.join("ScaraPlant.fmu").exists());
 }
+
+#[test]
+fn identify_refuses_a_bad_log_and_writes_nothing() {
+    let dir = scratch("identify-bad");
+    let logs = dir.join("logs");
+    let o = scara(&[
+        "synth",
+        "--out",
+        logs.to_str().unwrap(),
+        "--duration",
+        "5",
+        "--seed",
+        "4",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = fs::read_to_string(logs.join("train.csv")).unwrap();
+    let out = dir.join("fitted.toml");
+
+    // A renamed column.
+    let bad = dir.join("renamed.csv");
+    fs::write(&bad, text.replacen("tau2", "torque2", 1)).unwrap();
+    let o = scara(&[
+        "identify",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "tau2");
+    assert!(stderr(&o).contains("renamed.csv"));
+
+    // A cell that is not a number, on line 50.
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    let mut cells: Vec<String> = lines[49].split(',').map(str::to_owned).collect();
+    cells[1] = "abc".into();
+    lines[49] = cells.join(",");
+    let bad = dir.join("cell.csv");
+    fs::write(&bad, lines.join("\n") + "\n").unwrap();
+    let o = scara(&[
+        "identify",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "line 50");
+
+    assert!(!out.exists(), "no fitted file after a refused log");
+    let leftovers: Vec<_> = fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("fitted"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
