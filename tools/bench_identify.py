@@ -9,7 +9,8 @@ zero-order-hold half-sample shift, first-order filtered acceleration in the Gaus
 term, parallel filtering of measured and predicted torque, trimmed edges), all 13
 parameters at once with scipy's trust-region least squares from the paper's nominal
 values, a plain pass followed by a Huber pass as the Rust fit does. Both sets of
-parameter errors against the truth are printed.
+parameter errors against the truth are printed, and those of `scara identify --refine`
+(the output-error refinement, also timed as a whole process).
 
     python tools/bench_identify.py --scara target/release/scara
 
@@ -144,6 +145,12 @@ def main():
         rust = tomllib.loads((tmp / "fitted.toml").read_text())
 
         start = time.perf_counter()
+        subprocess.run([args.scara, "identify", str(log), "--refine", "--out", str(tmp / "refined.toml")],
+                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        refine_seconds = time.perf_counter() - start
+        refined = tomllib.loads((tmp / "refined.toml").read_text())
+
+        start = time.perf_counter()
         problem = Problem(log, truth_file)
         fitted, nfev, status = scipy_fit(problem)
         scipy_seconds = time.perf_counter() - start
@@ -151,12 +158,14 @@ def main():
 
     print(f"log: {args.duration:g} s at 1 kHz, {residuals} residuals after trimming")
     print(f"scara identify (whole process): {rust_seconds:.3f} s")
+    print(f"scara identify --refine (whole process): {refine_seconds:.3f} s")
     print(f"scipy least_squares (preprocess + fit): {scipy_seconds:.3f} s, {nfev} residual evaluations, status {status}")
-    print(f"{'param':6} {'truth':>9} {'scara':>9} {'err %':>7} {'scipy':>9} {'err %':>7}")
+    print(f"{'param':6} {'truth':>9} {'scara':>9} {'err %':>7} {'refined':>9} {'err %':>7} {'scipy':>9} {'err %':>7}")
     for name in NAMES:
         t = truth[name]
-        r, s = rust[name], fitted[name]
-        print(f"{name:6} {t:9.5f} {r:9.5f} {100 * (r - t) / t:+7.2f} {s:9.5f} {100 * (s - t) / t:+7.2f}")
+        r, f, s = rust[name], refined[name], fitted[name]
+        print(f"{name:6} {t:9.5f} {r:9.5f} {100 * (r - t) / t:+7.2f} {f:9.5f} {100 * (f - t) / t:+7.2f}"
+              f" {s:9.5f} {100 * (s - t) / t:+7.2f}")
     return 0
 
 

@@ -1,8 +1,14 @@
 //! The separable fit of a 20 s, 1 kHz two-joint log (about 40 000 residuals), from the
-//! CSV-loaded log to the report with statistics. Target (issue 4): under 0.2 s.
+//! synthetic log to the report with statistics, with the outer search by
+//! Levenberg–Marquardt (the default) and by Nelder–Mead (the earlier method, for the
+//! ratio in the same run), and the output-error refinement. Targets (issue 4): under
+//! 0.2 s and under 5 s.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use scara_identify::{fit, standard_excitation, synthesize, Dataset, FitSettings, SynthSettings};
+use scara_identify::{
+    fit, refine, standard_excitation, synthesize, Dataset, FitSettings, RefineSettings,
+    SynthSettings,
+};
 use scara_models::RobotParams;
 
 fn separable_fit(c: &mut Criterion) {
@@ -12,17 +18,44 @@ fn separable_fit(c: &mut Criterion) {
         "bench.csv",
     )
     .expect("synthetic log");
-    let settings = FitSettings::default();
     let robot = RobotParams::default();
     let mut group = c.benchmark_group("identify");
     group.sample_size(10);
-    group.bench_function("prepare + separable fit, 20 s at 1 kHz", |b| {
-        b.iter(|| {
-            let mut data =
-                Dataset::prepare(std::slice::from_ref(&log), &robot, &settings).expect("valid log");
-            fit(&mut data, &settings)
-        })
-    });
+    for (name, settings) in [
+        ("Levenberg-Marquardt", FitSettings::default()),
+        ("Nelder-Mead", FitSettings::default().with_nelder_mead()),
+    ] {
+        group.bench_function(
+            format!("prepare + separable fit ({name}), 20 s at 1 kHz"),
+            |b| {
+                b.iter(|| {
+                    let mut data = Dataset::prepare(std::slice::from_ref(&log), &robot, &settings)
+                        .expect("valid log");
+                    fit(&mut data, &settings)
+                })
+            },
+        );
+    }
+    // The output-error refinement from the separable estimate. Target: under 5 s.
+    let settings = FitSettings::default();
+    let mut data =
+        Dataset::prepare(std::slice::from_ref(&log), &robot, &settings).expect("valid log");
+    let start = fit(&mut data, &settings);
+    group.bench_function(
+        "output-error refinement (PID closed loop), 20 s at 1 kHz",
+        |b| {
+            b.iter(|| {
+                refine(
+                    std::slice::from_ref(&log),
+                    &robot,
+                    &start,
+                    &RefineSettings::default(),
+                    &|_, _| {},
+                )
+                .expect("refinement runs")
+            })
+        },
+    );
     group.finish();
 }
 

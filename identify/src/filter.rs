@@ -16,47 +16,47 @@ struct Biquad {
     a: [f64; 2],
 }
 
-impl Biquad {
-    /// Filter `x` in place, starting from the steady state for a constant input `x[0]`.
-    fn run(&self, x: &mut [f64]) {
-        let Some(&x0) = x.first() else { return };
-        let [b0, b1, b2] = self.b;
-        let [a1, a2] = self.a;
-        // Steady state of the TDF-II states for constant input and output x0 (DC gain 1).
-        let mut z2 = (b2 - a2) * x0;
-        let mut z1 = (b1 - a1) * x0 + z2;
-        for v in x.iter_mut() {
-            let input = *v;
-            let y = b0 * input + z1;
-            z1 = b1 * input - a1 * y + z2;
-            z2 = b2 * input - a2 * y;
-            *v = y;
+/// Run the cascade of `sections` over `L` independent signals at once, forwards or
+/// backwards through `buf`, in place, each section starting from its steady state for a
+/// constant input equal to the first sample it sees (every section has DC gain 1, so
+/// that is the first sample for all of them). Interleaving the signals' recursions, and
+/// the sections within one sample, lets the processor overlap them: the fit's inner loop
+/// runs this once per cost evaluation.
+fn cascade_lanes<const L: usize>(sections: &[Biquad], buf: &mut [[f64; L]], backward: bool) {
+    const MAX: usize = 4;
+    assert!(sections.len() <= MAX, "at most order 8");
+    let Some(&x0) = (if backward { buf.last() } else { buf.first() }) else {
+        return;
+    };
+    let ns = sections.len();
+    let mut z1 = [[0.0; L]; MAX];
+    let mut z2 = [[0.0; L]; MAX];
+    for (s, sec) in sections.iter().enumerate() {
+        let [_, b1, b2] = sec.b;
+        let [a1, a2] = sec.a;
+        for l in 0..L {
+            z2[s][l] = (b2 - a2) * x0[l];
+            z1[s][l] = (b1 - a1) * x0[l] + z2[s][l];
         }
     }
-}
-
-impl Biquad {
-    /// [`Biquad::run`] on `L` independent signals at once; interleaving the recursions
-    /// lets the processor overlap them, which makes the fit's inner loop several times
-    /// faster than filtering column by column.
-    fn run_lanes<const L: usize>(&self, x: &mut [[f64; L]]) {
-        let Some(&x0) = x.first() else { return };
-        let [b0, b1, b2] = self.b;
-        let [a1, a2] = self.a;
-        let mut z2 = x0.map(|v| (b2 - a2) * v);
-        let mut z1 = [0.0; L];
-        for l in 0..L {
-            z1[l] = (b1 - a1) * x0[l] + z2[l];
-        }
-        for v in x.iter_mut() {
+    let mut step = |v: &mut [f64; L]| {
+        for (s, sec) in sections.iter().enumerate().take(ns) {
+            let [b0, b1, b2] = sec.b;
+            let [a1, a2] = sec.a;
             for l in 0..L {
                 let input = v[l];
-                let y = b0 * input + z1[l];
-                z1[l] = b1 * input - a1 * y + z2[l];
-                z2[l] = b2 * input - a2 * y;
+                let y = b0 * input + z1[s][l];
+                // Grouped so that only one multiply and one subtraction wait for y.
+                z1[s][l] = (b1 * input + z2[s][l]) - a1 * y;
+                z2[s][l] = b2 * input - a2 * y;
                 v[l] = y;
             }
         }
+    };
+    if backward {
+        buf.iter_mut().rev().for_each(&mut step);
+    } else {
+        buf.iter_mut().for_each(&mut step);
     }
 }
 
@@ -134,20 +134,11 @@ impl LowPass {
     /// are padded with the signal reflected through its end values (as `filtfilt` does),
     /// which keeps a trend going and makes the edge transient small; trim the edges anyway.
     pub fn filtfilt(&self, x: &[f64]) -> Vec<f64> {
-        let n = x.len();
-        if n < 2 {
-            return x.to_vec();
-        }
-        let pad = self.pad.min(n - 1);
-        let mut buf = Vec::with_capacity(n + 2 * pad);
-        let (first, last) = (x[0], x[n - 1]);
-        buf.extend((1..=pad).rev().map(|k| 2.0 * first - x[k]));
-        buf.extend_from_slice(x);
-        buf.extend((1..=pad).map(|k| 2.0 * last - x[n - 1 - k]));
-        self.filtfilt_in_place(&mut buf);
-        buf.drain(..pad);
-        buf.truncate(n);
-        buf
+        let lanes: Vec<[f64; 1]> = x.iter().map(|v| [*v]).collect();
+        self.filtfilt_lanes(&lanes)
+            .into_iter()
+            .map(|[v]| v)
+            .collect()
     }
 
     /// [`LowPass::filtfilt`] of `L` signals stored side by side, sample by sample.
@@ -169,28 +160,47 @@ impl LowPass {
         buf.extend((1..=pad).rev().map(|k| reflect(first, x[k])));
         buf.extend_from_slice(x);
         buf.extend((1..=pad).map(|k| reflect(last, x[n - 1 - k])));
-        for s in &self.sections {
-            s.run_lanes(&mut buf);
-        }
-        buf.reverse();
-        for s in &self.sections {
-            s.run_lanes(&mut buf);
-        }
-        buf.reverse();
+        cascade_lanes(&self.sections, &mut buf, false);
+        cascade_lanes(&self.sections, &mut buf, true);
         buf.drain(..pad);
         buf.truncate(n);
         buf
     }
 
-    fn filtfilt_in_place(&self, buf: &mut [f64]) {
-        for s in &self.sections {
-            s.run(buf);
+    /// [`LowPass::filtfilt_lanes`] of the signal `input(0), …, input(n − 1)`, computed
+    /// straight into `scratch` (padding included) so that a caller that filters many
+    /// signals of one length allocates nothing; returns the filtered signal, a slice of
+    /// `scratch`.
+    pub fn filtfilt_lanes_with<'s, const L: usize>(
+        &self,
+        n: usize,
+        input: impl Fn(usize) -> [f64; L],
+        scratch: &'s mut Vec<[f64; L]>,
+    ) -> &'s [[f64; L]] {
+        let pad = if n < 2 { 0 } else { self.pad.min(n - 1) };
+        scratch.clear();
+        scratch.resize(n + 2 * pad, [0.0; L]);
+        for (k, v) in scratch[pad..pad + n].iter_mut().enumerate() {
+            *v = input(k);
         }
-        buf.reverse();
-        for s in &self.sections {
-            s.run(buf);
+        if n < 2 {
+            return &scratch[..];
         }
-        buf.reverse();
+        let reflect = |end: [f64; L], v: [f64; L]| {
+            let mut r = [0.0; L];
+            for l in 0..L {
+                r[l] = 2.0 * end[l] - v[l];
+            }
+            r
+        };
+        let (first, last) = (scratch[pad], scratch[pad + n - 1]);
+        for k in 1..=pad {
+            scratch[pad - k] = reflect(first, scratch[pad + k]);
+            scratch[pad + n - 1 + k] = reflect(last, scratch[pad + n - 1 - k]);
+        }
+        cascade_lanes(&self.sections, scratch, false);
+        cascade_lanes(&self.sections, scratch, true);
+        &scratch[pad..pad + n]
     }
 
     /// Samples at each end that the edge transient of [`LowPass::filtfilt`] may disturb.
@@ -271,6 +281,20 @@ mod tests {
         let (fa, fb) = (f.filtfilt(&a), f.filtfilt(&b));
         for k in 0..1500 {
             assert!((out[k][0] - fa[k]).abs() < 1e-14 && (out[k][1] - fb[k]).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn filtering_into_scratch_is_filtfilt() {
+        let f = LowPass::butterworth(4, 8.0, 1000.0).unwrap();
+        let a = sine(1.5, 1000.0, 2500);
+        let lanes: Vec<[f64; 1]> = a.iter().map(|x| [*x]).collect();
+        let expected = f.filtfilt_lanes(&lanes);
+        let mut scratch = Vec::new();
+        for _ in 0..2 {
+            let got = f.filtfilt_lanes_with(a.len(), |k| [a[k]], &mut scratch);
+            assert_eq!(got.len(), a.len());
+            assert!(got.iter().zip(&expected).all(|(x, y)| x[0] == y[0]));
         }
     }
 

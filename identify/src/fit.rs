@@ -3,8 +3,10 @@
 //! For given nonlinear friction parameters `ωs, d, c, l`, the torque is linear in the
 //! nine parameters `m1, m2, m4, fc1, fs1, fv1, fc2, fs2, fv2`; they are solved exactly as a
 //! bounded least-squares problem (`m ≥ 0`, `fs ≥ fc ≥ 0`, `fv ≥ 0`, clarabel where the
-//! bounds are active). A Nelder–Mead search (argmin) from several starts minimises the
-//! resulting cost over the four nonlinear parameters, since that cost has local minima.
+//! bounds are active). A Levenberg–Marquardt search (an argmin solver, [`crate::lm`]) on
+//! the projected residual, from several starts since the cost has local minima, finds
+//! the four nonlinear parameters; its Jacobian is a forward difference, four extra
+//! evaluations of the projected residual per iteration.
 //!
 //! Preprocessing: positions are low-pass filtered forwards and backwards (zero phase) and
 //! differentiated twice; the measured torque and every regressor column then pass through
@@ -23,8 +25,10 @@ use scara_models::{RobotParams, SignFunction};
 
 use crate::error::IdentifyError;
 use crate::filter::{derivative, LowPass};
+use crate::lm::{self, Residuals};
 use crate::log::ExperimentLog;
-use crate::regressor::{friction_columns, MassRegressor, NonlinearParams};
+use crate::refine::{refine, RefineSettings, Refinement};
+use crate::regressor::{MassRegressor, NonlinearParams};
 
 /// Number of linearly entering parameters.
 const NL: usize = 9;
@@ -73,11 +77,15 @@ pub struct FitSettings {
     pub sign: SignFunction,
     /// Starting points of the outer search.
     pub starts: Vec<NonlinearParams>,
-    /// Nelder–Mead iterations from each start.
+    /// The outer search's method.
+    pub outer: OuterSearch,
+    /// Iterations of the outer search from each start.
     pub search_iterations: u64,
-    /// Nelder–Mead iterations polishing the best start.
+    /// Iterations polishing the best start (Nelder–Mead) and of each robust round.
     pub polish_iterations: u64,
-    /// Convergence: standard deviation of the simplex's relative costs.
+    /// Convergence: for Levenberg–Marquardt, the relative cost decrease of a step below
+    /// which it stops; for Nelder–Mead, the standard deviation of the simplex's relative
+    /// costs.
     pub tolerance: f64,
     /// Block length of the batch-means covariance estimate (s): residuals are strongly
     /// correlated after filtering, so sums over blocks much longer than the correlation
@@ -97,6 +105,9 @@ pub struct FitSettings {
     pub robust_rounds: usize,
     /// Huber threshold in robust standard deviations of the residual.
     pub huber_k: f64,
+    /// Refine the separable estimate by output error ([`crate::refine`]) with these
+    /// settings; `None` (the default) stops at the separable fit.
+    pub refine: Option<RefineSettings>,
     /// The logged torque at `t_k` was held until `t_{k+1}` (a drive's zero-order hold),
     /// so the motion around `t_k` answers to `(τ_{k−1} + τ_k)/2`, not to `τ_k`; without
     /// this half-sample shift the masses come out biased by several per cent.
@@ -112,17 +123,32 @@ impl Default for FitSettings {
             trim: None,
             sign: SignFunction::default(),
             starts: default_starts(),
-            search_iterations: 80,
-            polish_iterations: 300,
-            tolerance: 1e-9,
+            outer: OuterSearch::LevenbergMarquardt,
+            search_iterations: 4,
+            polish_iterations: 60,
+            tolerance: 1e-6,
             covariance_block: 0.5,
             threads: 2,
             accel_filter_tau: Some(scara_models::Plant::default().accel_filter_tau),
             robust_rounds: 2,
             huber_k: 1.345,
+            refine: None,
             zero_order_hold: true,
         }
     }
+}
+
+/// How the outer search over `ωs, d, c, l` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OuterSearch {
+    /// Levenberg–Marquardt on the projected residual (variable projection: the linear
+    /// parameters are re-solved at every evaluation), its Jacobian by forward
+    /// differences: five residual evaluations per iteration.
+    #[default]
+    LevenbergMarquardt,
+    /// Nelder–Mead on the projected cost: no derivatives, many more evaluations. Kept
+    /// for comparison.
+    NelderMead,
 }
 
 /// Starting points spread over plausible `ωs` (0.01–0.1 rad/s), `d + c`, `|d − c|` and `l`.
@@ -139,6 +165,19 @@ pub fn default_starts() -> Vec<NonlinearParams> {
 }
 
 impl FitSettings {
+    /// These settings with the outer search by Nelder–Mead and the iteration limits and
+    /// tolerance it was tuned with (80 iterations from each start, 300 polishing, simplex
+    /// tolerance 1e-9): the method before Levenberg–Marquardt, for comparisons.
+    pub fn with_nelder_mead(self) -> Self {
+        Self {
+            outer: OuterSearch::NelderMead,
+            search_iterations: 80,
+            polish_iterations: 300,
+            tolerance: 1e-9,
+            ..self
+        }
+    }
+
     fn validate(&self) -> Result<(), IdentifyError> {
         if self.starts.is_empty() {
             return Err(IdentifyError::setting(
@@ -235,9 +274,8 @@ impl Estimate {
 #[derive(Debug, Clone)]
 struct PreparedLog {
     file: String,
-    /// Velocity and acceleration estimates over the whole log (rad/s, rad/s²).
-    v: [Vec<f64>; 2],
-    a: [Vec<f64>; 2],
+    /// What the friction regressor reads at each sample of the whole log, both joints.
+    friction: Vec<[FrictionInput; 2]>,
     /// Kept samples `lo..hi`.
     lo: usize,
     hi: usize,
@@ -253,7 +291,6 @@ struct PreparedLog {
 #[derive(Debug, Clone)]
 pub struct Dataset {
     logs: Vec<PreparedLog>,
-    sign: SignFunction,
     /// Kept samples per joint, all logs together.
     n: usize,
     /// Filtered measured torque (N·m).
@@ -264,12 +301,70 @@ pub struct Dataset {
     mass: [[Vec<f64>; 3]; 2],
     /// Filtered viscous column: the velocity (rad/s).
     viscous: [Vec<f64>; 2],
-    /// Row weights of the (robust) least squares, per joint.
+    /// Row weights of the (robust) least squares, per joint, and their square roots.
     w: [Vec<f64>; 2],
+    sqrt_w: [Vec<f64>; 2],
     /// Weighted Gram matrix of `[Y_m1, Y_m2, Y_m4, v]` per joint, and products with `y`.
     fixed_gram: [[[f64; 4]; 4]; 2],
     fixed_h: [[f64; 4]; 2],
     yy: f64,
+}
+
+/// The parts of a joint's friction regressor that do not depend on `ωs, d, c, l`, at one
+/// sample, so that each cost evaluation only evaluates the two Gaussians
+/// ([`friction_columns`] written out).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FrictionInput {
+    /// `sign(v)` of the friction model.
+    sv: f64,
+    /// `sign(v) · sgn(a)`.
+    sv_sa: f64,
+    /// `v²` (rad²/s²).
+    v2: f64,
+    /// `|a|` (rad/s²).
+    abs_a: f64,
+    /// `a · sgn(v)` (rad/s²).
+    a_sgn_v: f64,
+}
+
+impl FrictionInput {
+    fn new(sign: SignFunction, v: f64, a: f64) -> Self {
+        let (sv, sa) = (sign.of(v), scara_models::friction::sgn(a));
+        Self {
+            sv,
+            sv_sa: sv * sa,
+            v2: v * v,
+            abs_a: a.abs(),
+            a_sgn_v: a * scara_models::friction::sgn(v),
+        }
+    }
+
+    /// `(φc, φs)`; `inv_ws2 = 1/ωs²`.
+    #[inline]
+    fn columns(&self, p: &NonlinearParams, inv_ws2: f64) -> (f64, f64) {
+        let g = gauss(self.v2 * inv_ws2);
+        // v_i = a ωs (d sgn a + c sgn v), zero when a = 0.
+        let vi = p.ws * (p.d * self.abs_a + p.c * self.a_sgn_v);
+        let big_g = if vi == 0.0 {
+            0.0
+        } else {
+            gauss(self.v2 / (vi * vi))
+        };
+        (
+            self.sv * (1.0 - g) - p.l * big_g,
+            self.sv * g - self.sv_sa * big_g,
+        )
+    }
+}
+
+/// `exp(−r²)` given `r²`, zero beyond `r² = 40`, as [`friction_columns`] evaluates it.
+#[inline]
+fn gauss(r2: f64) -> f64 {
+    if r2 > 40.0 {
+        0.0
+    } else {
+        (-r2).exp()
+    }
 }
 
 /// The parallel-filtered friction columns `φc, φs` of both joints for some `ωs, d, c, l`.
@@ -303,7 +398,6 @@ impl Dataset {
         let regressor = MassRegressor::new(robot);
         let mut data = Dataset {
             logs: Vec::new(),
-            sign: settings.sign,
             n: 0,
             tau: Default::default(),
             y: Default::default(),
@@ -313,6 +407,7 @@ impl Dataset {
             fixed_h: [[0.0; 4]; 2],
             yy: 0.0,
             w: Default::default(),
+            sqrt_w: Default::default(),
         };
         for log in logs {
             let dt = log.sample_period();
@@ -392,10 +487,13 @@ impl Dataset {
                 data.viscous[i].extend(keep(&v[i]));
             }
             data.n += hi - lo;
+            let sign = settings.sign;
+            let friction = (0..n)
+                .map(|k| [0, 1].map(|i| FrictionInput::new(sign, v[i][k], a_friction[i][k])))
+                .collect();
             data.logs.push(PreparedLog {
                 file: log.file.clone(),
-                v,
-                a: a_friction,
+                friction,
                 lo,
                 hi,
                 dt,
@@ -410,6 +508,10 @@ impl Dataset {
 
     /// Recompute the weighted products of the columns that do not depend on `ωs, d, c, l`.
     fn refresh_gram(&mut self) {
+        self.sqrt_w = self
+            .w
+            .clone()
+            .map(|w| w.into_iter().map(f64::sqrt).collect());
         self.yy = 0.0;
         for i in 0..2 {
             let cols = self.fixed_columns(i);
@@ -477,22 +579,30 @@ impl Dataset {
             phi_c: [Vec::with_capacity(self.n), Vec::with_capacity(self.n)],
             phi_s: [Vec::with_capacity(self.n), Vec::with_capacity(self.n)],
         };
-        for log in &self.logs {
-            let lanes: Vec<[f64; 4]> = (0..log.v[0].len())
-                .map(|k| {
-                    let (c0, s0) = friction_columns(p, self.sign, log.v[0][k], log.a[0][k]);
-                    let (c1, s1) = friction_columns(p, self.sign, log.v[1][k], log.a[1][k]);
-                    [c0, s0, c1, s1]
-                })
-                .collect();
-            let filtered = log.torque_filter.filtfilt_lanes(&lanes);
-            for row in &filtered[log.lo..log.hi] {
-                out.phi_c[0].push(row[0]);
-                out.phi_s[0].push(row[1]);
-                out.phi_c[1].push(row[2]);
-                out.phi_s[1].push(row[3]);
-            }
+        thread_local! {
+            static SCRATCH: std::cell::RefCell<Vec<[f64; 4]>> = const { std::cell::RefCell::new(Vec::new()) };
         }
+        let inv_ws2 = 1.0 / (p.ws * p.ws);
+        SCRATCH.with_borrow_mut(|scratch| {
+            for log in &self.logs {
+                let filtered = log.torque_filter.filtfilt_lanes_with(
+                    log.friction.len(),
+                    |k| {
+                        let [j0, j1] = &log.friction[k];
+                        let (c0, s0) = j0.columns(p, inv_ws2);
+                        let (c1, s1) = j1.columns(p, inv_ws2);
+                        [c0, s0, c1, s1]
+                    },
+                    scratch,
+                );
+                for row in &filtered[log.lo..log.hi] {
+                    out.phi_c[0].push(row[0]);
+                    out.phi_s[0].push(row[1]);
+                    out.phi_c[1].push(row[2]);
+                    out.phi_s[1].push(row[3]);
+                }
+            }
+        });
         out
     }
 
@@ -544,6 +654,34 @@ impl Dataset {
         let xv = SVector::<f64, NL>::from(x);
         let rss = (self.yy - 2.0 * xv.dot(&h) + xv.dot(&(g * xv))).max(0.0);
         LinearSolution { x, rss, failure }
+    }
+
+    /// The projected residual at `p`: the linear parameters solved for `p`, then the
+    /// weighted residuals `√w (y − A x)` of both joints, relative to `√(Σ w y²)`; `None`
+    /// if the bounded least-squares step failed.
+    fn projected_residuals(&self, p: &NonlinearParams) -> Option<Vec<f64>> {
+        let f = self.friction_columns(p);
+        let (g, h) = self.normal_equations(&f);
+        let (x, failure) = bounded_least_squares(&g, &h);
+        if failure.is_some() {
+            return None;
+        }
+        let scale = 1.0 / self.yy.max(f64::MIN_POSITIVE).sqrt();
+        let mut r = Vec::with_capacity(2 * self.n);
+        for i in 0..2 {
+            let (fc, fs, fv) = (x[3 + 3 * i], x[4 + 3 * i], x[5 + 3 * i]);
+            let [y0, y1, y2] = &self.mass[i];
+            r.extend((0..self.n).map(|k| {
+                let pred = x[0] * y0[k]
+                    + x[1] * y1[k]
+                    + x[2] * y2[k]
+                    + fc * f.phi_c[i][k]
+                    + fs * f.phi_s[i][k]
+                    + fv * self.viscous[i][k];
+                scale * self.sqrt_w[i][k] * (self.y[i][k] - pred)
+            }));
+        }
+        Some(r)
     }
 
     /// Filtered predicted torque of both joints for estimate `e` (N·m).
@@ -632,8 +770,25 @@ pub struct TorqueComparison {
     pub predicted: [Vec<f64>; 2],
 }
 
+/// `Σ a b w`, in four interleaved partial sums so that the compiler can vectorise it.
 fn wdot(a: &[f64], b: &[f64], w: &[f64]) -> f64 {
-    a.iter().zip(b).zip(w).map(|((x, y), w)| x * y * w).sum()
+    let n = a.len().min(b.len()).min(w.len());
+    let (a, b, w) = (&a[..n], &b[..n], &w[..n]);
+    let mut acc = [0.0; 4];
+    let (ca, cb, cw) = (a.chunks_exact(4), b.chunks_exact(4), w.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .zip(cw.remainder())
+        .map(|((x, y), w)| x * y * w)
+        .sum();
+    for ((x, y), w) in ca.zip(cb).zip(cw) {
+        for l in 0..4 {
+            acc[l] += x[l] * y[l] * w[l];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// Causal first-order low-pass `ẏ = (x − y)/τ`, exact for a signal held over each step,
@@ -781,7 +936,7 @@ impl CostFunction for OuterProblem<'_> {
     }
 }
 
-/// Result of one Nelder–Mead run.
+/// Result of one run of the outer search.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SearchRun {
     /// Where it started.
@@ -790,8 +945,62 @@ pub struct SearchRun {
     pub end: NonlinearParams,
     /// Relative cost `RSS / Σ y²` at the end.
     pub cost: f64,
-    /// Whether the simplex met the tolerance.
+    /// Whether the search met its tolerance.
     pub converged: bool,
+}
+
+/// The projected residual as a least-squares problem in `u = [ln ωs, d, c, l]`.
+struct ProjectedProblem<'a> {
+    data: &'a Dataset,
+}
+
+impl Residuals for ProjectedProblem<'_> {
+    fn residuals(&self, u: &[f64]) -> Option<Vec<f64>> {
+        self.data.projected_residuals(&decode(u))
+    }
+    fn step(&self, u: &[f64], k: usize) -> f64 {
+        1e-6 * u[k].abs().max(0.1)
+    }
+}
+
+/// One run of the outer search from `start`; `step` is Nelder–Mead's initial simplex.
+#[allow(clippy::too_many_arguments)]
+fn search(
+    data: &Dataset,
+    evaluations: &AtomicUsize,
+    start: &NonlinearParams,
+    step: [f64; 4],
+    iterations: u64,
+    settings: &FitSettings,
+    threads: usize,
+) -> SearchRun {
+    match settings.outer {
+        OuterSearch::NelderMead => nelder_mead(
+            data,
+            evaluations,
+            start,
+            step,
+            iterations,
+            settings.tolerance,
+        ),
+        OuterSearch::LevenbergMarquardt => {
+            let m = lm::minimise(
+                &ProjectedProblem { data },
+                encode(start),
+                iterations,
+                settings.tolerance,
+                1e-5,
+                threads,
+                evaluations,
+            );
+            SearchRun {
+                start: *start,
+                end: decode(&m.u),
+                cost: 2.0 * m.cost,
+                converged: m.converged,
+            }
+        }
+    }
 }
 
 fn nelder_mead(
@@ -910,6 +1119,9 @@ pub struct FitReport {
     pub evaluations: usize,
     /// The multi-start runs, in the order of the starts.
     pub runs: Vec<SearchRun>,
+    /// The output-error refinement, if one was run: then the estimate, parameters and
+    /// correlations above are the refinement's, and this holds what it started from.
+    pub refinement: Option<Refinement>,
 }
 
 impl FitReport {
@@ -943,6 +1155,8 @@ pub fn fit_with_progress(
     let starts = &settings.starts;
     let done = AtomicUsize::new(0);
     let threads = settings.threads.clamp(1, starts.len());
+    // Threads left over by the starts difference the Jacobian.
+    let inner_threads = (settings.threads.max(1) / threads).max(1);
     let mut runs: Vec<Option<SearchRun>> = vec![None; starts.len()];
     std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)
@@ -952,13 +1166,14 @@ pub fn fit_with_progress(
                     (t..starts.len())
                         .step_by(threads)
                         .map(|k| {
-                            let run = nelder_mead(
+                            let run = search(
                                 data,
                                 evaluations,
                                 &starts[k],
                                 step,
                                 settings.search_iterations,
-                                settings.tolerance,
+                                settings,
+                                inner_threads,
                             );
                             let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
                             progress("search", finished as f64 / starts.len() as f64);
@@ -980,16 +1195,23 @@ pub fn fit_with_progress(
         .min_by(|a, b| a.cost.total_cmp(&b.cost))
         .expect("at least one start")
         .clone();
-    progress("polish", 0.0);
     let small = step.map(|s| 0.1 * s);
-    let mut polished = nelder_mead(
-        data,
-        &evaluations,
-        &best.end,
-        small,
-        settings.polish_iterations,
-        settings.tolerance,
-    );
+    // The starts ran a few iterations each, enough to tell their basins apart; the best
+    // goes on to convergence (Levenberg–Marquardt from where it stopped, Nelder–Mead
+    // from a fresh, small simplex).
+    let mut polished = best.clone();
+    if !best.converged || settings.outer == OuterSearch::NelderMead {
+        progress("polish", 0.0);
+        polished = search(
+            data,
+            &evaluations,
+            &best.end,
+            small,
+            settings.polish_iterations,
+            settings,
+            settings.threads,
+        );
+    }
     let mut end = if polished.cost <= best.cost {
         polished.end
     } else {
@@ -1002,13 +1224,14 @@ pub fn fit_with_progress(
             nonlinear: end,
         };
         data.reweight(&current, settings.huber_k);
-        polished = nelder_mead(
+        polished = search(
             data,
             &evaluations,
             &end,
             small,
             settings.polish_iterations,
-            settings.tolerance,
+            settings,
+            settings.threads,
         );
         end = polished.end;
     }
@@ -1038,7 +1261,48 @@ pub fn fit_with_progress(
         residuals: data.residual_count(),
         evaluations: evaluations.load(Ordering::Relaxed),
         runs,
+        refinement: None,
     }
+}
+
+/// The batch-means sandwich covariance `H⁻¹ S H⁻¹` of a least-squares estimate: `H =
+/// JᵀJ` from the (weighted) Jacobian columns `jac`, `S` the sum over blocks of the outer
+/// products of the blocks' score sums `Σ Jₜᵀ rₜ`; `block[row]` numbers each row's block,
+/// `0..blocks`. `H` is inverted with unit-diagonal scaling; `None` if it is singular.
+pub(crate) fn sandwich_covariance(
+    jac: &[Vec<f64>],
+    residual: &[f64],
+    block: &[usize],
+    blocks: usize,
+) -> Option<DMatrix<f64>> {
+    let np = jac.len();
+    let ones = vec![1.0; residual.len()];
+    let hess = DMatrix::<f64>::from_fn(np, np, |r, c| wdot(&jac[r], &jac[c], &ones));
+    let mut scores = DMatrix::<f64>::zeros(np, blocks.max(1));
+    for (c, col) in jac.iter().enumerate() {
+        for ((v, r), b) in col.iter().zip(residual).zip(block) {
+            scores[(c, *b)] += v * r;
+        }
+    }
+    let mut meat = &scores * scores.transpose();
+    if blocks > 1 {
+        meat *= blocks as f64 / (blocks - 1) as f64;
+    }
+    let dscale = DVector::<f64>::from_fn(np, |k, _| {
+        let v = hess[(k, k)];
+        if v > 0.0 {
+            1.0 / v.sqrt()
+        } else {
+            0.0
+        }
+    });
+    let scaled = DMatrix::<f64>::from_fn(np, np, |r, c| hess[(r, c)] * dscale[r] * dscale[c]);
+    scaled.cholesky().map(|ch| {
+        let inv_scaled = ch.inverse();
+        let inv =
+            DMatrix::<f64>::from_fn(np, np, |r, c| inv_scaled[(r, c)] * dscale[r] * dscale[c]);
+        &inv * &meat * &inv
+    })
 }
 
 /// Standard errors, 95 % intervals and correlations from the Jacobian at the optimum.
@@ -1058,24 +1322,27 @@ fn statistics(
     let n = data.n;
     let columns = data.friction_columns(&e.nonlinear);
     let pred = data.predicted_with(&e.linear, &columns);
-    // Jacobian of the predicted torque (= −∂r/∂θ; the sign cancels in H and S).
-    let mut jac = DMatrix::<f64>::zeros(2 * n, NP);
-    for i in 0..2 {
-        let rows = i * n..(i + 1) * n;
-        let linear_cols: [(usize, &[f64]); 6] = [
-            (0, &data.mass[i][0]),
-            (1, &data.mass[i][1]),
-            (2, &data.mass[i][2]),
-            (3 + i, &columns.phi_c[i]),
-            (5 + i, &columns.phi_s[i]),
-            (7 + i, &data.viscous[i]),
-        ];
-        for (c, col) in linear_cols {
-            for (r, v) in rows.clone().zip(col.iter()) {
-                jac[(r, c)] = *v;
-            }
-        }
-    }
+    // Weighted Jacobian √w ∂(predicted torque)/∂θ (= −∂r/∂θ; the sign cancels in H and
+    // S), column by column, rows joint 1 then joint 2; and the weighted residual.
+    let sqrt_w: Vec<f64> = data.sqrt_w[0]
+        .iter()
+        .chain(&data.sqrt_w[1])
+        .copied()
+        .collect();
+    let both = |a: &[f64], b: &[f64]| -> Vec<f64> {
+        a.iter().chain(b).zip(&sqrt_w).map(|(v, w)| v * w).collect()
+    };
+    let zeros = vec![0.0; n];
+    let mut jac: Vec<Vec<f64>> = Vec::with_capacity(NP);
+    jac.push(both(&data.mass[0][0], &data.mass[1][0]));
+    jac.push(both(&data.mass[0][1], &data.mass[1][1]));
+    jac.push(both(&data.mass[0][2], &data.mass[1][2]));
+    jac.push(both(&columns.phi_c[0], &zeros));
+    jac.push(both(&zeros, &columns.phi_c[1]));
+    jac.push(both(&columns.phi_s[0], &zeros));
+    jac.push(both(&zeros, &columns.phi_s[1]));
+    jac.push(both(&data.viscous[0], &zeros));
+    jac.push(both(&zeros, &data.viscous[1]));
     let theta = e.nonlinear.to_array();
     for k in 0..4 {
         let h = 1e-4 * theta[k].abs().max(if k == 0 { 1e-3 } else { 0.05 });
@@ -1084,72 +1351,48 @@ fn statistics(
         down[k] -= h;
         let fu = data.friction_columns(&NonlinearParams::from_array(up));
         let fd = data.friction_columns(&NonlinearParams::from_array(down));
-        for i in 0..2 {
+        let d = [0, 1].map(|i| {
             let (fc, fs) = (e.linear[3 + 3 * i], e.linear[4 + 3 * i]);
-            for t in 0..n {
-                let du = fc * fu.phi_c[i][t] + fs * fu.phi_s[i][t];
-                let dd = fc * fd.phi_c[i][t] + fs * fd.phi_s[i][t];
-                jac[(i * n + t, NL + k)] = (du - dd) / (2.0 * h);
-            }
-        }
+            (0..n)
+                .map(|t| {
+                    let du = fc * fu.phi_c[i][t] + fs * fu.phi_s[i][t];
+                    let dd = fc * fd.phi_c[i][t] + fs * fd.phi_s[i][t];
+                    (du - dd) / (2.0 * h)
+                })
+                .collect::<Vec<f64>>()
+        });
+        jac.push(both(&d[0], &d[1]));
     }
-    let residual: Vec<[f64; 2]> = (0..n)
-        .map(|t| [data.tau[0][t] - pred[0][t], data.tau[1][t] - pred[1][t]])
-        .collect();
-    let w: Vec<[f64; 2]> = (0..n).map(|t| [data.w[0][t], data.w[1][t]]).collect();
-    let mut wjac = jac.clone();
-    for t in 0..n {
-        for c in 0..NP {
-            wjac[(t, c)] *= w[t][0];
-            wjac[(n + t, c)] *= w[t][1];
-        }
-    }
-    let hess = wjac.tr_mul(&jac);
-    // Score sums over blocks of time, log by log.
-    let mut meat = DMatrix::<f64>::zeros(NP, NP);
+    let residual = both(
+        &data.tau[0]
+            .iter()
+            .zip(&pred[0])
+            .map(|(m, p)| m - p)
+            .collect::<Vec<_>>(),
+        &data.tau[1]
+            .iter()
+            .zip(&pred[1])
+            .map(|(m, p)| m - p)
+            .collect::<Vec<_>>(),
+    );
+    // Blocks of time, log by log; both joints' rows at one time share a block.
+    let mut block = vec![0usize; 2 * n];
     let mut blocks = 0usize;
     let mut offset = 0;
     for log in &data.logs {
         let len = log.hi - log.lo;
         let target = (settings.covariance_block / log.dt).round().max(1.0) as usize;
         // At least 10 blocks over all logs, or the variances themselves are too noisy.
-        let block = target.min((len * data.logs.len() / 10).max(1));
-        let mut t = 0;
-        while t < len {
-            let end = (t + block).min(len);
-            let mut s = DVector::<f64>::zeros(NP);
-            for tt in t..end {
-                let row = offset + tt;
-                for c in 0..NP {
-                    s[c] +=
-                        wjac[(row, c)] * residual[row][0] + wjac[(n + row, c)] * residual[row][1];
-                }
-            }
-            meat += &s * s.transpose();
-            blocks += 1;
-            t = end;
+        let size = target.min((len * data.logs.len() / 10).max(1));
+        for t in 0..len {
+            let b = blocks + t / size;
+            block[offset + t] = b;
+            block[n + offset + t] = b;
         }
+        blocks += len.div_ceil(size);
         offset += len;
     }
-    if blocks > 1 {
-        meat *= blocks as f64 / (blocks - 1) as f64;
-    }
-    // Invert H with unit-diagonal scaling; a singular H leaves infinite errors.
-    let dscale = DVector::<f64>::from_fn(NP, |k, _| {
-        let v = hess[(k, k)];
-        if v > 0.0 {
-            1.0 / v.sqrt()
-        } else {
-            0.0
-        }
-    });
-    let scaled = DMatrix::<f64>::from_fn(NP, NP, |r, c| hess[(r, c)] * dscale[r] * dscale[c]);
-    let cov = scaled.cholesky().map(|ch| {
-        let inv_scaled = ch.inverse();
-        let inv =
-            DMatrix::<f64>::from_fn(NP, NP, |r, c| inv_scaled[(r, c)] * dscale[r] * dscale[c]);
-        &inv * &meat * &inv
-    });
+    let cov = sandwich_covariance(&jac, &residual, &block, blocks);
     let values = e.values();
     let x = &e.linear;
     let tol = 1e-7;
@@ -1200,7 +1443,8 @@ fn statistics(
     (parameters, correlation)
 }
 
-/// Read nothing, fit everything: prepare `logs`, fit, and evaluate on `validation`.
+/// Read nothing, fit everything: prepare `logs`, fit, refine if the settings ask for it,
+/// and evaluate on `validation` (its filtered-torque residual).
 pub fn identify(
     logs: &[ExperimentLog],
     validation: Option<&ExperimentLog>,
@@ -1216,6 +1460,10 @@ pub fn identify(
     progress("prepare", 1.0);
     let mut data = data;
     let mut report = fit_with_progress(&mut data, settings, progress);
+    if let Some(r) = &settings.refine {
+        report = refine(logs, robot, &report, r, progress)?;
+        report.rms = data.residual_rms(&report.estimate);
+    }
     report.validation_rms = held_out.as_ref().map(|v| v.residual_rms(&report.estimate));
     Ok((report, data, held_out))
 }
@@ -1244,6 +1492,40 @@ mod tests {
             "{x:?}"
         );
         assert!((x[2] - 3.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn precomputed_friction_inputs_give_the_regressor_columns() {
+        let p = NonlinearParams {
+            ws: 0.045,
+            d: 1.6,
+            c: 2.7,
+            l: 0.2,
+        };
+        let mut seed = 7_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        for sign in [SignFunction::Exact, SignFunction::default()] {
+            for k in 0..3000 {
+                let scale = if k % 2 == 0 { 0.1 } else { 2.0 };
+                let v = if k % 11 == 0 {
+                    0.0
+                } else {
+                    uniform(-scale, scale)
+                };
+                let a = if k % 7 == 0 { 0.0 } else { uniform(-8.0, 8.0) };
+                let fast = FrictionInput::new(sign, v, a).columns(&p, 1.0 / (p.ws * p.ws));
+                let reference = crate::regressor::friction_columns(&p, sign, v, a);
+                assert!(
+                    (fast.0 - reference.0).abs() < 1e-12 && (fast.1 - reference.1).abs() < 1e-12,
+                    "v {v} a {a}: {fast:?} vs {reference:?}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -23,8 +23,10 @@ pub mod error;
 pub mod excite;
 pub mod filter;
 pub mod fit;
+pub mod lm;
 pub mod log;
 pub mod output;
+pub mod refine;
 pub mod regressor;
 pub mod synth;
 
@@ -32,9 +34,10 @@ pub use error::IdentifyError;
 pub use excite::{design, Excitation, ExciteSettings};
 pub use fit::{
     fit, fit_with_progress, identify, Dataset, Estimate, FitReport, FitSettings, FitStatus,
-    ParameterEstimate, TorqueComparison, PARAM_NAMES,
+    OuterSearch, ParameterEstimate, TorqueComparison, PARAM_NAMES,
 };
 pub use log::{ColumnMap, CurrentScaling, ExperimentLog, LogOptions};
 pub use output::{fitted_params, fitted_toml, write_atomically};
+pub use refine::{refine, RefineSettings, Refinement};
 pub use regressor::NonlinearParams;
 pub use synth::{demo_truth, standard_excitation, synthesize, SynthSettings};

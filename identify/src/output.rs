@@ -30,6 +30,33 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
         ),
     );
     fit.insert("dc_swapped".into(), Value::Boolean(report.swapped_dc));
+    if let Some(r) = &report.refinement {
+        fit.insert(
+            "method".into(),
+            Value::String(
+                "separable least squares on parallel-filtered inverse dynamics, refined by \
+                 output error (closed-loop simulation against logged positions and low-passed \
+                 torques); 95 % intervals from the output error's Jacobian (batch-means sandwich \
+                 covariance); on synthetic logs these intervals are too narrow by about 2-3x"
+                    .into(),
+            ),
+        );
+        let mut t = Table::new();
+        t.insert("status".into(), Value::String(r.status.name()));
+        t.insert("iterations".into(), Value::Integer(r.iterations as i64));
+        t.insert("simulations".into(), Value::Integer(r.simulations as i64));
+        t.insert("assumptions".into(), Value::String(r.assumptions.clone()));
+        t.insert("rms_position_start".into(), floats(&r.rms_position.0));
+        t.insert("rms_position".into(), floats(&r.rms_position.1));
+        t.insert("rms_tau_start".into(), floats(&r.rms_torque.0));
+        t.insert("rms_tau".into(), floats(&r.rms_torque.1));
+        let mut sep = Table::new();
+        for (n, v) in PARAM_NAMES.iter().zip(r.separable.values()) {
+            sep.insert((*n).into(), Value::Float(v));
+        }
+        t.insert("separable".into(), Value::Table(sep));
+        fit.insert("refinement".into(), Value::Table(t));
+    }
     fit.insert("residuals".into(), Value::Integer(report.residuals as i64));
     fit.insert(
         "evaluations".into(),

@@ -5,7 +5,7 @@
 use scara_identify::{
     demo_truth, fitted_params, fitted_toml, identify, standard_excitation, synthesize,
     write_atomically, Dataset, Estimate, ExperimentLog, FitSettings, FitStatus, LogOptions,
-    SynthSettings, PARAM_NAMES,
+    RefineSettings, SynthSettings, PARAM_NAMES,
 };
 use scara_models::{FittedParams, RobotParams};
 
@@ -85,7 +85,7 @@ fn fit_recovers_the_truth_with_honest_intervals() {
     // bias of a few per cent on ωs, d, c, l (stick–slip at reversals), which they do not
     // cover. Most parameters, and every mass and Coulomb level, must be covered.
     assert!(
-        inside >= 8,
+        inside >= 11,
         "truth inside the 95 % interval for only {inside} of 13:{table}"
     );
     for name in ["m1", "m2", "m4", "fc1", "fc2"] {
@@ -189,4 +189,68 @@ fn swapped_d_and_c_are_reported_under_the_convention() {
     );
     let toml = fitted_toml(&fitted_params(&report)).unwrap();
     assert!(toml.contains("dc_swapped = true"), "{toml}");
+}
+
+#[test]
+fn refinement_moves_the_friction_shape_towards_the_truth() {
+    let truth = demo_truth();
+    let log = synthesize(
+        &SynthSettings {
+            duration: 20.0,
+            seed: 11,
+            ..SynthSettings::default()
+        },
+        &standard_excitation(0),
+        "refine.csv",
+    )
+    .unwrap();
+    let settings = FitSettings {
+        refine: Some(RefineSettings::default()),
+        ..FitSettings::default()
+    };
+    let (report, _, _) = identify(
+        std::slice::from_ref(&log),
+        None,
+        &RobotParams::default(),
+        &settings,
+        &|_, _| {},
+    )
+    .unwrap();
+    let refinement = report.refinement.as_ref().expect("refined");
+    let t = Estimate::of(&truth).values();
+    let (before, after) = (refinement.separable.values(), report.estimate.values());
+    let rel = |v: f64, k: usize| ((v - t[k]) / t[k]).abs();
+    let mut table = String::new();
+    for k in 0..PARAM_NAMES.len() {
+        table += &format!(
+            "\n{} separable {:+.2} % refined {:+.2} %",
+            PARAM_NAMES[k],
+            100.0 * (before[k] - t[k]) / t[k],
+            100.0 * (after[k] - t[k]) / t[k]
+        );
+    }
+    // ωs, d, c, l (and fs2) carry the inverse-dynamics bias; output error removes most.
+    for name in ["ws", "d", "c", "l", "fs2"] {
+        let k = PARAM_NAMES.iter().position(|n| *n == name).unwrap();
+        assert!(
+            rel(after[k], k) < rel(before[k], k),
+            "{name} did not move towards the truth:{table}"
+        );
+    }
+    let shape: f64 = (9..13).map(|k| rel(after[k], k)).sum();
+    assert!(shape < 0.08, "ωs, d, c, l off by {shape} in all:{table}");
+    for name in ["m2", "m4", "fc1", "fc2", "fs1", "fs2"] {
+        let k = PARAM_NAMES.iter().position(|n| *n == name).unwrap();
+        assert!(rel(after[k], k) < 0.02, "{name}:{table}");
+    }
+    // Both channels end nearer the log than they started.
+    for i in 0..2 {
+        assert!(refinement.rms_position.1[i] < refinement.rms_position.0[i]);
+        assert!(refinement.rms_torque.1[i] < refinement.rms_torque.0[i]);
+    }
+    let toml = fitted_toml(&fitted_params(&report)).unwrap();
+    assert!(
+        toml.contains("[fit.refinement]") && toml.contains("PID Kp"),
+        "{toml}"
+    );
 }

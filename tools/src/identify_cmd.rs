@@ -7,12 +7,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
+use nalgebra::Vector2;
 use scara_identify::{
     demo_truth, design, fitted_params, fitted_toml, identify, standard_excitation, synthesize,
     write_atomically, ColumnMap, CurrentScaling, ExciteSettings, ExperimentLog, FitReport,
-    FitSettings, LogOptions, SynthSettings, TorqueComparison, PARAM_NAMES,
+    FitSettings, LogOptions, RefineSettings, SynthSettings, TorqueComparison, PARAM_NAMES,
 };
-use scara_models::RobotParams;
+use scara_models::{ControlLaw, Pid, RobotParams};
 
 use crate::plot::{panels, Panel, Series};
 
@@ -55,6 +56,37 @@ pub struct IdentifyArgs {
     /// Cut-off of the parallel filter on measured and predicted torque (Hz).
     #[arg(long, default_value_t = FitSettings::default().torque_cutoff)]
     pub torque_cutoff: f64,
+    /// Refine by output error: simulate the closed loop from the logged reference (columns
+    /// qd1, qd2) with the controller of the experiment, and fit positions and torques.
+    #[arg(long)]
+    pub refine: bool,
+    /// With --refine: the experiment's PID proportional gains (default: the paper's 120,95).
+    #[arg(
+        long,
+        value_name = "KP1,KP2",
+        value_delimiter = ',',
+        num_args = 2,
+        requires = "refine"
+    )]
+    pub kp: Option<Vec<f64>>,
+    /// With --refine: the PID integral gains (default: the paper's 0.1,0.1).
+    #[arg(
+        long,
+        value_name = "KI1,KI2",
+        value_delimiter = ',',
+        num_args = 2,
+        requires = "refine"
+    )]
+    pub ki: Option<Vec<f64>>,
+    /// With --refine: the PID derivative gains (default: the paper's 20,22).
+    #[arg(
+        long,
+        value_name = "KD1,KD2",
+        value_delimiter = ',',
+        num_args = 2,
+        requires = "refine"
+    )]
+    pub kd: Option<Vec<f64>>,
 }
 
 /// Write closed-loop experiment logs of a robot with known true parameters.
@@ -167,9 +199,29 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         .as_ref()
         .map(|p| ExperimentLog::read(p, &options))
         .transpose()?;
+    let refine = if args.refine {
+        let mut pid = Pid::default();
+        for (gains, arg, name) in [
+            (&mut pid.kp, &args.kp, "kp"),
+            (&mut pid.ki, &args.ki, "ki"),
+            (&mut pid.kd, &args.kd, "kd"),
+        ] {
+            if arg.is_some() {
+                let [a, b] = pair(arg, name)?;
+                *gains = Vector2::new(a, b);
+            }
+        }
+        Some(RefineSettings {
+            controller: ControlLaw::Pid(pid),
+            ..RefineSettings::default()
+        })
+    } else {
+        None
+    };
     let settings = FitSettings {
         position_cutoff: args.position_cutoff,
         torque_cutoff: args.torque_cutoff,
+        refine,
         ..FitSettings::default()
     };
     let bar = spinner("prepare");
@@ -332,9 +384,43 @@ fn report_markdown(
             "needed no swap"
         }
     );
-    s += "- Standard errors come from the Jacobian at the optimum with a batch-means sandwich \
-          covariance (residuals are correlated after filtering). They cover noise, not the \
-          model error of the inverse-dynamics fit, which can bias ωs, d, c, l by a few per cent.\n";
+    match &report.refinement {
+        None => {
+            s += "- Standard errors come from the Jacobian at the optimum with a batch-means sandwich \
+                  covariance (residuals are correlated after filtering). They cover noise, not the \
+                  model error of the inverse-dynamics fit, which can bias ωs, d, c, l by a few per \
+                  cent (up to 15 % on l): `--refine` removes most of it.\n";
+        }
+        Some(r) => {
+            let _ = writeln!(
+                s,
+                "- Refined by output error ({}, {} iterations, {} closed-loop simulations). \
+                 Assumed: {}. Output-error RMS, start → end: positions {:.2e} / {:.2e} → \
+                 {:.2e} / {:.2e} rad, filtered torques {:.4} / {:.4} → {:.4} / {:.4} N·m.",
+                r.status.name(),
+                r.iterations,
+                r.simulations,
+                r.assumptions,
+                r.rms_position.0[0],
+                r.rms_position.0[1],
+                r.rms_position.1[0],
+                r.rms_position.1[1],
+                r.rms_torque.0[0],
+                r.rms_torque.0[1],
+                r.rms_torque.1[0],
+                r.rms_torque.1[1]
+            );
+            s +=
+                "- The refined standard errors come from the output error's Jacobian (batch-means \
+                  sandwich). On synthetic logs they are too small by a factor of about 2 to 3: \
+                  the refined values are closer to the truth than the separable ones, but their \
+                  95 % intervals miss it for most parameters. Read them as a lower bound.\n";
+            s += "\n| parameter | separable fit |\n|---|---|\n";
+            for (n, v) in PARAM_NAMES.iter().zip(r.separable.values()) {
+                let _ = writeln!(s, "| {n} | {v:.5} |");
+            }
+        }
+    }
     s += "\n## Correlation matrix\n\n|   |";
     for n in PARAM_NAMES {
         let _ = write!(s, " {n} |");

@@ -1,0 +1,446 @@
+//! Levenberg–Marquardt for small nonlinear least-squares problems whose residuals are
+//! differentiated numerically, as an argmin [`Solver`].
+//!
+//! Both fits of this crate have few unknowns (4 in the separable fit, 13 in the
+//! output-error refinement) and expensive residuals (a filtered regressor, a closed-loop
+//! simulation), so the Jacobian is a forward difference: one extra residual evaluation
+//! per unknown, spread over threads. The damping follows Nielsen's rule with Marquardt's
+//! diagonal scaling, so parameters of different units need no hand scaling.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use argmin::core::{
+    Error, Executor, IterState, Jacobian, Operator, Problem, Solver, State, TerminationReason,
+    TerminationStatus, KV,
+};
+use nalgebra::{DMatrix, DVector};
+
+/// A least-squares problem: the residual vector as a function of the unknowns.
+pub trait Residuals: Sync {
+    /// Residuals at `u`; `None` where the model cannot be evaluated (a parameter set
+    /// that the model rejects), which the solver treats as an infinitely bad step.
+    fn residuals(&self, u: &[f64]) -> Option<Vec<f64>>;
+
+    /// Forward-difference step of unknown `k` at `u`.
+    fn step(&self, u: &[f64], k: usize) -> f64 {
+        1e-6 * u[k].abs().max(1e-2)
+    }
+}
+
+/// Columns of a Jacobian: `∂r/∂u_k` for each unknown `k`.
+pub type Columns = Vec<Vec<f64>>;
+
+/// A [`Residuals`] problem seen by argmin: `apply` evaluates the residuals, `jacobian`
+/// differences them, reusing the residuals of the point itself when they were just
+/// evaluated, with the columns spread over `threads`.
+pub struct NumericProblem<'a, P: Residuals> {
+    problem: &'a P,
+    threads: usize,
+    evaluations: &'a AtomicUsize,
+    /// The last two evaluated points and their residuals (the accepted point and a
+    /// rejected trial).
+    recent: Mutex<Vec<(Vec<f64>, Vec<f64>)>>,
+}
+
+impl<'a, P: Residuals> NumericProblem<'a, P> {
+    /// Wrap `problem`, counting residual evaluations in `evaluations`.
+    pub fn new(problem: &'a P, threads: usize, evaluations: &'a AtomicUsize) -> Self {
+        Self {
+            problem,
+            threads: threads.max(1),
+            evaluations,
+            recent: Mutex::new(Vec::new()),
+        }
+    }
+
+    fn eval(&self, u: &[f64]) -> Option<Vec<f64>> {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        self.problem.residuals(u)
+    }
+}
+
+/// Residuals that stand for a model that could not be evaluated: one huge value.
+fn failed() -> Vec<f64> {
+    vec![f64::INFINITY]
+}
+
+impl<P: Residuals> Operator for NumericProblem<'_, P> {
+    type Param = Vec<f64>;
+    type Output = Vec<f64>;
+
+    fn apply(&self, u: &Self::Param) -> Result<Self::Output, Error> {
+        let r = self.eval(u).unwrap_or_else(failed);
+        let mut recent = self.recent.lock().expect("cache lock");
+        if recent.len() >= 2 {
+            recent.remove(0);
+        }
+        recent.push((u.clone(), r.clone()));
+        Ok(r)
+    }
+}
+
+impl<P: Residuals> Jacobian for NumericProblem<'_, P> {
+    type Param = Vec<f64>;
+    type Jacobian = Columns;
+
+    fn jacobian(&self, u: &Self::Param) -> Result<Self::Jacobian, Error> {
+        let cached = {
+            let recent = self.recent.lock().expect("cache lock");
+            recent.iter().find(|(p, _)| p == u).map(|(_, r)| r.clone())
+        };
+        let base = match cached {
+            Some(r) => r,
+            None => self.eval(u).unwrap_or_else(failed),
+        };
+        let n = u.len();
+        let column = |k: usize| -> Vec<f64> {
+            let h = self.problem.step(u, k);
+            let mut up = u.clone();
+            up[k] += h;
+            // Step into the other side if the model rejects this one.
+            let (r, h) = match self.eval(&up) {
+                Some(r) => (r, h),
+                None => {
+                    up[k] = u[k] - h;
+                    (self.eval(&up).unwrap_or_else(failed), -h)
+                }
+            };
+            if r.len() != base.len() {
+                return vec![0.0; base.len()];
+            }
+            r.iter().zip(&base).map(|(a, b)| (a - b) / h).collect()
+        };
+        let threads = self.threads.min(n).max(1);
+        if threads == 1 {
+            return Ok((0..n).map(column).collect());
+        }
+        let mut columns: Vec<Option<Vec<f64>>> = vec![None; n];
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..threads)
+                .map(|t| {
+                    let column = &column;
+                    scope.spawn(move || {
+                        (t..n)
+                            .step_by(threads)
+                            .map(|k| (k, column(k)))
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            for h in handles {
+                for (k, c) in h.join().expect("a Jacobian thread panicked") {
+                    columns[k] = Some(c);
+                }
+            }
+        });
+        Ok(columns.into_iter().flatten().collect())
+    }
+}
+
+/// `½ ‖r‖²`, infinite for a failed evaluation.
+pub fn half_squared_norm(r: &[f64]) -> f64 {
+    0.5 * r.iter().map(|v| v * v).sum::<f64>()
+}
+
+/// `JᵀJ` and `Jᵀr` from Jacobian columns.
+pub fn normal_matrix(j: &Columns, r: &[f64]) -> (DMatrix<f64>, DVector<f64>) {
+    let n = j.len();
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    let mut g = DVector::<f64>::zeros(n);
+    for p in 0..n {
+        for q in p..n {
+            let v: f64 = j[p].iter().zip(&j[q]).map(|(x, y)| x * y).sum();
+            a[(p, q)] = v;
+            a[(q, p)] = v;
+        }
+        g[p] = j[p].iter().zip(r).map(|(x, y)| x * y).sum();
+    }
+    (a, g)
+}
+
+/// Levenberg–Marquardt with Nielsen's damping update and Marquardt's scaling.
+///
+/// Converges when an accepted step lowers the cost by less than `ftol` relative, or
+/// moves every unknown by less than `xtol` relative to its size (plus `xtol`), or when
+/// the damping grows so large that no step is possible (a minimum to the accuracy of the
+/// differences).
+#[derive(Debug, Clone)]
+pub struct LevenbergMarquardt {
+    ftol: f64,
+    xtol: f64,
+    lambda: f64,
+    nu: f64,
+    normal: Option<(DMatrix<f64>, DVector<f64>)>,
+    converged: bool,
+}
+
+impl LevenbergMarquardt {
+    /// A solver with relative cost tolerance `ftol` and step tolerance `xtol`.
+    pub fn new(ftol: f64, xtol: f64) -> Self {
+        Self {
+            ftol,
+            xtol,
+            lambda: 1e-3,
+            nu: 2.0,
+            normal: None,
+            converged: false,
+        }
+    }
+}
+
+type LmState = IterState<Vec<f64>, (), Columns, (), Vec<f64>, f64>;
+
+impl<O> Solver<O, LmState> for LevenbergMarquardt
+where
+    O: Operator<Param = Vec<f64>, Output = Vec<f64>>
+        + Jacobian<Param = Vec<f64>, Jacobian = Columns>,
+{
+    fn name(&self) -> &str {
+        "Levenberg-Marquardt"
+    }
+
+    fn init(
+        &mut self,
+        problem: &mut Problem<O>,
+        mut state: LmState,
+    ) -> Result<(LmState, Option<KV>), Error> {
+        let u = state
+            .take_param()
+            .ok_or_else(|| Error::msg("Levenberg-Marquardt needs a starting point"))?;
+        let r = problem.apply(&u)?;
+        let cost = half_squared_norm(&r);
+        Ok((state.param(u).residuals(r).cost(cost), None))
+    }
+
+    fn next_iter(
+        &mut self,
+        problem: &mut Problem<O>,
+        mut state: LmState,
+    ) -> Result<(LmState, Option<KV>), Error> {
+        let u = state.take_param().expect("param set in init");
+        let r = state.take_residuals().expect("residuals set in init");
+        let cost = state.get_cost();
+        if !cost.is_finite() {
+            // Nowhere to go from a point the model cannot evaluate.
+            self.converged = false;
+            state = state.param(u).residuals(r).cost(cost);
+            return Ok((
+                state.terminate_with(TerminationReason::SolverExit("start not evaluable".into())),
+                None,
+            ));
+        }
+        if self.normal.is_none() {
+            let j = problem.jacobian(&u)?;
+            self.normal = Some(normal_matrix(&j, &r));
+        }
+        let (a, g) = self.normal.as_ref().expect("just set");
+        let n = u.len();
+        let diag: Vec<f64> = (0..n).map(|k| a[(k, k)].max(1e-300)).collect();
+        let mut damped = a.clone();
+        for k in 0..n {
+            damped[(k, k)] += self.lambda * diag[k];
+        }
+        let step = damped.cholesky().map(|c| -c.solve(g));
+        let Some(step) = step else {
+            self.lambda *= self.nu;
+            self.nu *= 2.0;
+            state = state.param(u).residuals(r).cost(cost);
+            return Ok((state, None));
+        };
+        let trial: Vec<f64> = u.iter().zip(step.iter()).map(|(x, d)| x + d).collect();
+        let rt = problem.apply(&trial)?;
+        let cost_t = if rt.len() == r.len() {
+            half_squared_norm(&rt)
+        } else {
+            f64::INFINITY
+        };
+        // Gain ratio: actual against predicted reduction of the linearised model.
+        let predicted = -(step.dot(g) + 0.5 * step.dot(&(a * &step)));
+        let rho = if predicted > 0.0 {
+            (cost - cost_t) / predicted
+        } else {
+            -1.0
+        };
+        let (mut step, mut trial, mut rt, mut cost_t) = (step, trial, rt, cost_t);
+        if rho > 1.2 && cost_t.is_finite() {
+            // The cost fell faster than the linear model predicts: the Gauss–Newton
+            // curvature overstates the true one along this step (large residuals). The
+            // parabola through f(0), f'(0) and f(1) places the minimum further on; one
+            // evaluation there often saves an iteration of `n + 1`.
+            let slope = step.dot(g);
+            let curvature = 2.0 * (cost_t - cost - slope);
+            if curvature > 0.0 {
+                let alpha = (-slope / curvature).min(4.0);
+                if alpha > 1.2 {
+                    let longer = &step * alpha;
+                    let u_long: Vec<f64> =
+                        u.iter().zip(longer.iter()).map(|(x, d)| x + d).collect();
+                    let r_long = problem.apply(&u_long)?;
+                    let cost_long = if r_long.len() == r.len() {
+                        half_squared_norm(&r_long)
+                    } else {
+                        f64::INFINITY
+                    };
+                    if cost_long < cost_t {
+                        (step, trial, rt, cost_t) = (longer, u_long, r_long, cost_long);
+                    }
+                }
+            }
+        }
+        if rho > 0.0 && cost_t.is_finite() {
+            let small_step = step
+                .iter()
+                .zip(&u)
+                .all(|(d, x)| d.abs() <= self.xtol * (x.abs() + self.xtol));
+            let small_gain = cost - cost_t <= self.ftol * cost;
+            self.converged = small_step || small_gain;
+            self.lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+            self.nu = 2.0;
+            self.normal = None;
+            state = state.param(trial).residuals(rt).cost(cost_t);
+        } else {
+            self.lambda *= self.nu;
+            self.nu *= 2.0;
+            // The damping has shrunk the step below what the differences resolve.
+            if self.lambda > 1e10 {
+                self.converged = true;
+            }
+            state = state.param(u).residuals(r).cost(cost);
+        }
+        Ok((state, None))
+    }
+
+    fn terminate(&mut self, _state: &LmState) -> TerminationStatus {
+        if self.converged {
+            TerminationStatus::Terminated(TerminationReason::SolverConverged)
+        } else {
+            TerminationStatus::NotTerminated
+        }
+    }
+}
+
+/// Where a run of [`minimise`] ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Minimum {
+    /// The best point found.
+    pub u: Vec<f64>,
+    /// Its residuals.
+    pub residuals: Vec<f64>,
+    /// `½ ‖r‖²` there.
+    pub cost: f64,
+    /// Whether the solver met its tolerance (not the iteration limit).
+    pub converged: bool,
+    /// Iterations run.
+    pub iterations: u64,
+}
+
+/// Minimise `½ ‖r(u)‖²` from `u0` with [`LevenbergMarquardt`], at most `iterations`
+/// iterations, the Jacobian's columns on `threads` threads.
+pub fn minimise<P: Residuals>(
+    problem: &P,
+    u0: Vec<f64>,
+    iterations: u64,
+    ftol: f64,
+    xtol: f64,
+    threads: usize,
+    evaluations: &AtomicUsize,
+) -> Minimum {
+    let operator = NumericProblem::new(problem, threads, evaluations);
+    let result = Executor::new(operator, LevenbergMarquardt::new(ftol, xtol))
+        .configure(|s| s.param(u0.clone()).max_iters(iterations))
+        .run();
+    match result {
+        Ok(mut res) => {
+            let state = &mut res.state;
+            let converged = matches!(
+                state.get_termination_status(),
+                TerminationStatus::Terminated(TerminationReason::SolverConverged)
+            );
+            let iterations = state.get_iter();
+            let cost = state.get_cost();
+            let u = state.take_param().unwrap_or(u0);
+            let residuals = state.take_residuals().unwrap_or_default();
+            Minimum {
+                u,
+                residuals,
+                cost,
+                converged,
+                iterations,
+            }
+        }
+        Err(_) => Minimum {
+            residuals: Vec::new(),
+            u: u0,
+            cost: f64::INFINITY,
+            converged: false,
+            iterations: 0,
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rosenbrock as residuals: minimum 0 at (1, 1).
+    struct Rosenbrock;
+    impl Residuals for Rosenbrock {
+        fn residuals(&self, u: &[f64]) -> Option<Vec<f64>> {
+            Some(vec![10.0 * (u[1] - u[0] * u[0]), 1.0 - u[0]])
+        }
+    }
+
+    /// An exponential decay fitted to samples; rejects negative rates.
+    struct Decay {
+        t: Vec<f64>,
+        y: Vec<f64>,
+    }
+    impl Residuals for Decay {
+        fn residuals(&self, u: &[f64]) -> Option<Vec<f64>> {
+            (u[1] > 0.0).then(|| {
+                self.t
+                    .iter()
+                    .zip(&self.y)
+                    .map(|(t, y)| y - u[0] * (-u[1] * t).exp())
+                    .collect()
+            })
+        }
+    }
+
+    #[test]
+    fn finds_the_rosenbrock_minimum() {
+        let evaluations = AtomicUsize::new(0);
+        let m = minimise(
+            &Rosenbrock,
+            vec![-1.2, 1.0],
+            200,
+            1e-14,
+            1e-10,
+            1,
+            &evaluations,
+        );
+        assert!(m.converged);
+        assert!(
+            (m.u[0] - 1.0).abs() < 1e-5 && (m.u[1] - 1.0).abs() < 1e-5,
+            "{m:?}"
+        );
+        assert!(evaluations.load(Ordering::Relaxed) < 400);
+    }
+
+    #[test]
+    fn fits_a_decay_on_two_threads_and_stays_where_the_model_is_valid() {
+        let t: Vec<f64> = (0..50).map(|k| 0.1 * k as f64).collect();
+        let y = t.iter().map(|t| 2.5 * (-0.7 * t).exp()).collect();
+        let p = Decay { t, y };
+        let evaluations = AtomicUsize::new(0);
+        // A start far off, where a full Gauss–Newton step would go to a negative rate.
+        let m = minimise(&p, vec![0.5, 4.0], 100, 1e-15, 1e-12, 2, &evaluations);
+        assert!(m.converged, "{m:?}");
+        assert!(
+            (m.u[0] - 2.5).abs() < 1e-6 && (m.u[1] - 0.7).abs() < 1e-6,
+            "{m:?}"
+        );
+        assert!(m.cost < 1e-12);
+    }
+}

@@ -1,0 +1,563 @@
+//! Output-error refinement (MODEL.md section 5): simulate the closed loop with the model
+//! crate's plant from the logged reference and the controller that ran the experiment,
+//! and fit the logged positions and torques directly.
+//!
+//! The separable fit compares torques with a model evaluated on filtered, differentiated
+//! positions; near velocity reversals no filtered acceleration follows the friction's
+//! steps, and that model error biases `ωs, d, c, l` by a few per cent, more than their
+//! intervals cover. A simulation needs no derivatives: at the true parameters it
+//! reproduces the log up to noise, so the output error is unbiased. It starts from the
+//! separable estimate, which puts it in the right basin, and runs Levenberg–Marquardt on
+//! all 13 parameters with a forward-difference Jacobian, one closed-loop simulation per
+//! parameter, spread over threads.
+//!
+//! What it assumes, and the settings that change it ([`RefineSettings`]): the controller
+//! and its gains (the paper's PID by default), that the controller read the angles
+//! through the logged encoder resolution (none by default) and the exact velocities,
+//! that the torque was held over each sample period (a zero-order hold at the log's
+//! rate), that the arm starts at the first logged angles, moving at the reference's
+//! velocity, with the controller's state (PID's integral) at zero, and the plant's
+//! acceleration filter of the model crate.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use nalgebra::{DMatrix, Vector2};
+use scara_models::sim::integrate;
+use scara_models::{
+    state, ControlInput, ControlLaw, ControlLawKind, Controller, MassUncertainty, NominalModel,
+    Plant, ReferenceSample, RobotParams,
+};
+
+use crate::error::IdentifyError;
+use crate::filter::LowPass;
+use crate::fit::{
+    sandwich_covariance, Estimate, FitReport, FitStatus, ParameterEstimate, Progress, NP,
+    PARAM_NAMES, PARAM_UNITS,
+};
+use crate::lm::{self, Residuals};
+use crate::log::ExperimentLog;
+use crate::regressor::NonlinearParams;
+
+/// How the refinement simulates the experiment and searches.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefineSettings {
+    /// The controller that closed the loop in the experiment, with its gains and (for
+    /// the model-based laws) its nominal model. Default: the paper's PID, `Kp = [120,
+    /// 95]`, `Ki = [0.1, 0.1]`, `Kd = [20, 22]`, as `scara synth` runs it.
+    pub controller: ControlLaw,
+    /// RK4 steps of the plant per sample period of the log.
+    pub substeps: usize,
+    /// Encoder counts per revolution through which the simulated controller reads the
+    /// angles; `None` reads them exactly.
+    pub encoder_counts: Option<u64>,
+    /// Time constant of the plant's acceleration filter (s).
+    pub accel_filter_tau: f64,
+    /// Levenberg–Marquardt iterations at most.
+    pub iterations: u64,
+    /// Relative cost decrease of a step below which the search stops.
+    pub tolerance: f64,
+    /// Threads for the simulations of the Jacobian.
+    pub threads: usize,
+    /// Block length of the batch-means covariance estimate (s).
+    pub covariance_block: f64,
+    /// Cut-off of the zero-phase low-pass through which the torque errors pass (Hz).
+    /// The friction's switch on the sign of the acceleration makes the closed loop
+    /// chatter briefly at reversals; a perturbation of 1e-6 rad/s there changes the
+    /// torque by 0.01 N·m for a few samples, which would make the torque error rough in
+    /// the parameters. The positions need no filter.
+    pub torque_cutoff: f64,
+}
+
+impl Default for RefineSettings {
+    fn default() -> Self {
+        Self {
+            controller: ControlLaw::paper(ControlLawKind::Pid, NominalModel::default()),
+            substeps: 10,
+            encoder_counts: None,
+            accel_filter_tau: Plant::default().accel_filter_tau,
+            iterations: 12,
+            tolerance: 1e-6,
+            threads: 2,
+            covariance_block: 0.5,
+            torque_cutoff: 8.0,
+        }
+    }
+}
+
+impl RefineSettings {
+    fn validate(&self) -> Result<(), IdentifyError> {
+        if self.substeps == 0 {
+            return Err(IdentifyError::setting("substeps", "at least one"));
+        }
+        if self.encoder_counts == Some(0) {
+            return Err(IdentifyError::setting("encoder counts", "must be positive"));
+        }
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(IdentifyError::setting("tolerance", "must be positive"));
+        }
+        if !(self.covariance_block.is_finite() && self.covariance_block > 0.0) {
+            return Err(IdentifyError::setting(
+                "covariance block",
+                "must be positive",
+            ));
+        }
+        if !(self.accel_filter_tau.is_finite() && self.accel_filter_tau > 0.0) {
+            return Err(IdentifyError::setting(
+                "acceleration filter",
+                "must be positive",
+            ));
+        }
+        Ok(())
+    }
+
+    /// One line saying what the simulation assumed, for reports and the fitted file.
+    pub fn describe(&self) -> String {
+        let law = match &self.controller {
+            ControlLaw::Pid(p) => format!(
+                "PID Kp = [{}, {}], Ki = [{}, {}], Kd = [{}, {}]",
+                p.kp[0], p.kp[1], p.ki[0], p.ki[1], p.kd[0], p.kd[1]
+            ),
+            ControlLaw::Mpd(_) => "model-based PD (paper's gains, nominal model)".to_owned(),
+            ControlLaw::Nrc(_) => "robust controller (paper's gains, nominal model)".to_owned(),
+        };
+        format!(
+            "{law}; torque held over each sample; {} RK4 steps per sample; encoder {}; \
+             start at the first logged angles with the reference velocity, controller state zero; \
+             torque errors low-passed at {} Hz",
+            self.substeps,
+            match self.encoder_counts {
+                Some(n) => format!("{n} counts/rev"),
+                None => "exact".to_owned(),
+            },
+            self.torque_cutoff
+        )
+    }
+}
+
+/// What the refinement did, kept in the report next to the refined parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refinement {
+    /// The separable estimate it started from.
+    pub separable: Estimate,
+    /// How the search ended.
+    pub status: FitStatus,
+    /// Levenberg–Marquardt iterations.
+    pub iterations: u64,
+    /// Closed-loop simulations run.
+    pub simulations: usize,
+    /// RMS of the position output error per joint at the start and at the end (rad).
+    pub rms_position: ([f64; 2], [f64; 2]),
+    /// RMS of the torque output error per joint at the start and at the end (N·m).
+    pub rms_torque: ([f64; 2], [f64; 2]),
+    /// What the simulation assumed ([`RefineSettings::describe`]).
+    pub assumptions: String,
+}
+
+/// Angles (rad) and torques (N·m) per joint, simulated or their errors.
+type Channels = ([Vec<f64>; 2], [Vec<f64>; 2]);
+
+/// One log ready for simulation.
+struct Experiment {
+    dt: f64,
+    torque_filter: LowPass,
+    q: [Vec<f64>; 2],
+    tau: [Vec<f64>; 2],
+    reference: Vec<ReferenceSample>,
+}
+
+impl Experiment {
+    fn new(log: &ExperimentLog, settings: &RefineSettings) -> Result<Self, IdentifyError> {
+        let Some(r) = &log.reference else {
+            return Err(IdentifyError::data(
+                &log.file,
+                1,
+                Some("qd1"),
+                "the output-error refinement needs the reference columns qd1, qd2",
+            ));
+        };
+        let dt = log.sample_period();
+        let n = log.len();
+        let d = |x: &[f64], k: usize| -> f64 {
+            // Five-point central difference inside, one-sided at the ends.
+            if k >= 2 && k + 2 < n {
+                (x[k - 2] - 8.0 * x[k - 1] + 8.0 * x[k + 1] - x[k + 2]) / (12.0 * dt)
+            } else if k == 0 {
+                (-3.0 * x[0] + 4.0 * x[1] - x[2]) / (2.0 * dt)
+            } else if k + 1 == n {
+                (3.0 * x[n - 1] - 4.0 * x[n - 2] + x[n - 3]) / (2.0 * dt)
+            } else {
+                (x[k + 1] - x[k - 1]) / (2.0 * dt)
+            }
+        };
+        let dq: [Vec<f64>; 2] = [0, 1].map(|i| (0..n).map(|k| d(&r[i], k)).collect());
+        let reference = (0..n)
+            .map(|k| ReferenceSample {
+                q: Vector2::new(r[0][k], r[1][k]),
+                dq: Vector2::new(dq[0][k], dq[1][k]),
+                ddq: Vector2::new(d(&dq[0], k), d(&dq[1], k)),
+            })
+            .collect();
+        Ok(Self {
+            dt,
+            torque_filter: LowPass::butterworth(4, settings.torque_cutoff, 1.0 / dt)?,
+            q: log.q.clone(),
+            tau: log.tau.clone(),
+            reference,
+        })
+    }
+
+    /// Simulated angles and torques at the log's samples; `None` if the simulation
+    /// diverged.
+    fn simulate(&self, plant: &Plant, settings: &RefineSettings) -> Option<Channels> {
+        let n = self.reference.len();
+        let mut controller = settings.controller;
+        controller.reset();
+        let h = self.dt / settings.substeps as f64;
+        let mut x = state(
+            Vector2::new(self.q[0][0], self.q[1][0]),
+            self.reference[0].dq,
+        );
+        let mut q = [Vec::with_capacity(n), Vec::with_capacity(n)];
+        let mut tau = [Vec::with_capacity(n), Vec::with_capacity(n)];
+        for k in 0..n {
+            let input = ControlInput {
+                q: Vector2::new(
+                    quantise(x[0], settings.encoder_counts),
+                    quantise(x[1], settings.encoder_counts),
+                ),
+                dq: Vector2::new(x[2], x[3]),
+                reference: self.reference[k],
+            };
+            let t = controller.torque(&input);
+            for i in 0..2 {
+                q[i].push(x[i]);
+                tau[i].push(t[i]);
+            }
+            if k + 1 == n {
+                break;
+            }
+            x = integrate(plant, k as f64 * self.dt, &x, &t, h, settings.substeps);
+            if !x.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            controller.advance(&input, self.dt);
+        }
+        Some((q, tau))
+    }
+}
+
+fn quantise(q: f64, counts: Option<u64>) -> f64 {
+    match counts {
+        Some(n) => {
+            let step = 2.0 * std::f64::consts::PI / n as f64;
+            (q / step).round() * step
+        }
+        None => q,
+    }
+}
+
+/// The output-error problem in `u` = the 13 values of [`PARAM_NAMES`] with `ln ωs` in
+/// place of `ωs`; residuals are position and torque errors divided by per-channel scales.
+struct OutputError<'a> {
+    experiments: &'a [Experiment],
+    robot: &'a RobotParams,
+    settings: &'a RefineSettings,
+    /// `[q1, q2, τ1, τ2]` scales (rad, N·m).
+    scale: [f64; 4],
+    simulations: &'a AtomicUsize,
+    progress: Progress<'a>,
+    expected: usize,
+}
+
+fn to_u(e: &Estimate) -> Vec<f64> {
+    let mut u = e.values().to_vec();
+    u[9] = u[9].ln();
+    u
+}
+
+fn from_u(u: &[f64]) -> Estimate {
+    // [m1, m2, m4, fc1, fc2, fs1, fs2, fv1, fv2, ln ws, d, c, l] → Estimate.
+    Estimate {
+        linear: [u[0], u[1], u[2], u[3], u[5], u[7], u[4], u[6], u[8]],
+        nonlinear: NonlinearParams {
+            ws: u[9].exp(),
+            d: u[10],
+            c: u[11],
+            l: u[12],
+        },
+    }
+}
+
+impl OutputError<'_> {
+    fn plant(&self, u: &[f64]) -> Option<Plant> {
+        let robot = from_u(u).apply(self.robot);
+        robot.validate().ok()?;
+        Some(Plant {
+            robot,
+            uncertainty: MassUncertainty::NONE,
+            payload: 0.0,
+            accel_filter_tau: self.settings.accel_filter_tau,
+            ..Plant::default()
+        })
+    }
+
+    /// Position and torque errors per experiment, unscaled.
+    fn errors(&self, u: &[f64]) -> Option<Vec<Channels>> {
+        let plant = self.plant(u)?;
+        let done = self.simulations.fetch_add(1, Ordering::Relaxed) + 1;
+        (self.progress)("refine", (done as f64 / self.expected as f64).min(0.99));
+        self.experiments
+            .iter()
+            .map(|e| {
+                let (q, tau) = e.simulate(&plant, self.settings)?;
+                let diff = |a: &[f64], b: &[f64]| -> Vec<f64> {
+                    a.iter().zip(b).map(|(x, y)| x - y).collect()
+                };
+                let filtered = |i: usize| e.torque_filter.filtfilt(&diff(&e.tau[i], &tau[i]));
+                Some((
+                    [diff(&e.q[0], &q[0]), diff(&e.q[1], &q[1])],
+                    [filtered(0), filtered(1)],
+                ))
+            })
+            .collect()
+    }
+}
+
+impl Residuals for OutputError<'_> {
+    fn residuals(&self, u: &[f64]) -> Option<Vec<f64>> {
+        let errors = self.errors(u)?;
+        // Rows sample by sample: q1, q2, τ1, τ2.
+        let mut r = Vec::new();
+        for (q, tau) in &errors {
+            for k in 0..q[0].len() {
+                r.push(q[0][k] / self.scale[0]);
+                r.push(q[1][k] / self.scale[1]);
+                r.push(tau[0][k] / self.scale[2]);
+                r.push(tau[1][k] / self.scale[3]);
+            }
+        }
+        Some(r)
+    }
+
+    fn step(&self, u: &[f64], k: usize) -> f64 {
+        // Wide enough to step over the remaining roughness of the closed loop.
+        1e-3 * u[k].abs().max(1e-2)
+    }
+}
+
+fn rms(x: &[f64]) -> f64 {
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt()
+}
+
+fn channel_rms(errors: &[Channels]) -> ([f64; 2], [f64; 2]) {
+    let all = |f: &dyn Fn(&Channels) -> &Vec<f64>| -> f64 {
+        let v: Vec<f64> = errors.iter().flat_map(|e| f(e).iter().copied()).collect();
+        rms(&v)
+    };
+    (
+        [all(&|e| &e.0[0]), all(&|e| &e.0[1])],
+        [all(&|e| &e.1[0]), all(&|e| &e.1[1])],
+    )
+}
+
+/// Refine the separable fit `start` of `logs` by output error; see the module
+/// documentation. Returns the report of the refined estimate: its parameters, intervals
+/// and correlations from the output error's Jacobian, the separable fit's condition
+/// number and runs, and [`FitReport::refinement`] saying what was done. The caller
+/// recomputes the filtered-torque residuals ([`FitReport::rms`]) if it wants them for
+/// the refined estimate.
+pub fn refine(
+    logs: &[ExperimentLog],
+    robot: &RobotParams,
+    start: &FitReport,
+    settings: &RefineSettings,
+    progress: Progress,
+) -> Result<FitReport, IdentifyError> {
+    settings.validate()?;
+    let experiments = logs
+        .iter()
+        .map(|l| Experiment::new(l, settings))
+        .collect::<Result<Vec<_>, _>>()?;
+    let simulations = AtomicUsize::new(0);
+    let u0 = to_u(&start.estimate);
+    let expected = (settings.iterations as usize + 2) * (NP + 2);
+    let mut problem = OutputError {
+        experiments: &experiments,
+        robot,
+        settings,
+        scale: [1.0; 4],
+        simulations: &simulations,
+        progress,
+        expected,
+    };
+    progress("refine", 0.0);
+    let Some(first) = problem.errors(&u0) else {
+        return Err(IdentifyError::setting(
+            "refine",
+            "the closed loop diverges at the separable estimate: check the controller settings",
+        ));
+    };
+    let (q0, t0) = channel_rms(&first);
+    // Each channel weighted by its error at the start, so that neither the positions
+    // (rad) nor the torques (N·m) dominate by their unit.
+    problem.scale = [q0[0], q0[1], t0[0], t0[1]].map(|s| s.max(1e-12));
+    let evaluations = AtomicUsize::new(0);
+    let m = lm::minimise(
+        &problem,
+        u0.clone(),
+        settings.iterations,
+        settings.tolerance,
+        1e-6,
+        settings.threads,
+        &evaluations,
+    );
+    // The d/c convention: the same torques with c ≥ d.
+    let mut u = m.u.clone();
+    let swapped_dc = u[10] > u[11];
+    if swapped_dc {
+        u.swap(10, 11);
+    }
+    let estimate = from_u(&u);
+    // Statistics from the Jacobian at the optimum (batch-means sandwich, as in the
+    // separable fit: output errors are strongly correlated in time).
+    let op = lm::NumericProblem::new(&problem, settings.threads, &evaluations);
+    let jac = argmin::core::Jacobian::jacobian(&op, &u)
+        .map_err(|e| IdentifyError::setting("refine", format!("Jacobian at the optimum: {e}")))?;
+    let residual = problem.residuals(&u).unwrap_or_default();
+    let mut block = Vec::with_capacity(residual.len());
+    let mut blocks = 0;
+    for e in &experiments {
+        let size = ((settings.covariance_block / e.dt).round() as usize)
+            .min(e.reference.len() / 10)
+            .max(1);
+        for k in 0..e.reference.len() {
+            block.extend([blocks + k / size; 4]);
+        }
+        blocks += e.reference.len().div_ceil(size);
+    }
+    let cov = if jac.len() == NP && residual.len() == block.len() {
+        sandwich_covariance(&jac, &residual, &block, blocks)
+    } else {
+        None
+    };
+    let values = estimate.values();
+    let parameters: Vec<ParameterEstimate> = (0..NP)
+        .map(|k| {
+            let var = cov.as_ref().map_or(f64::INFINITY, |c| c[(k, k)].max(0.0));
+            // ωs was searched as ln ωs: σ(ωs) = ωs σ(ln ωs).
+            let se = if k == 9 {
+                values[9] * var.sqrt()
+            } else {
+                var.sqrt()
+            };
+            ParameterEstimate {
+                name: PARAM_NAMES[k],
+                unit: PARAM_UNITS[k],
+                value: values[k],
+                std_error: se,
+                ci95: (values[k] - 1.96 * se, values[k] + 1.96 * se),
+                at_bound: false,
+            }
+        })
+        .collect();
+    let correlation = match &cov {
+        Some(c) => DMatrix::from_fn(NP, NP, |r, cc| {
+            let d = (c[(r, r)] * c[(cc, cc)]).sqrt();
+            if d > 0.0 {
+                c[(r, cc)] / d
+            } else {
+                f64::NAN
+            }
+        }),
+        None => DMatrix::from_element(NP, NP, f64::NAN),
+    };
+    let end = problem.errors(&u).unwrap_or_default();
+    let (q1, t1) = channel_rms(&end);
+    progress("refine", 1.0);
+    let status = if m.converged {
+        FitStatus::Converged
+    } else {
+        FitStatus::MaxIterations
+    };
+    Ok(FitReport {
+        status: status.clone(),
+        estimate,
+        parameters,
+        correlation,
+        swapped_dc,
+        refinement: Some(Refinement {
+            separable: start.estimate,
+            status,
+            iterations: m.iterations,
+            simulations: simulations.load(Ordering::Relaxed),
+            rms_position: (q0, q1),
+            rms_torque: (t0, t1),
+            assumptions: settings.describe(),
+        }),
+        ..start.clone()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameter_vector_round_trips() {
+        let e = Estimate::of(&crate::synth::demo_truth());
+        let back = from_u(&to_u(&e));
+        for (a, b) in back.values().iter().zip(e.values()) {
+            assert!((a - b).abs() < 1e-12 * b.abs().max(1.0));
+        }
+    }
+
+    #[test]
+    fn a_log_without_reference_is_refused_with_its_name() {
+        let settings = crate::synth::SynthSettings {
+            duration: 1.0,
+            ..Default::default()
+        };
+        let mut log =
+            crate::synth::synthesize(&settings, &crate::synth::standard_excitation(0), "x.csv")
+                .unwrap();
+        log.reference = None;
+        let e = Experiment::new(&log, &RefineSettings::default())
+            .err()
+            .unwrap();
+        assert!(
+            e.to_string().contains("x.csv") && e.to_string().contains("qd1"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_truth_reproduces_a_noise_free_log() {
+        // The simulation of the refinement is the experiment itself at the truth.
+        let settings = crate::synth::SynthSettings {
+            duration: 4.0,
+            torque_noise: 0.0,
+            encoder_counts: None,
+            ..Default::default()
+        };
+        let log =
+            crate::synth::synthesize(&settings, &crate::synth::standard_excitation(0), "t.csv")
+                .unwrap();
+        let e = Experiment::new(&log, &RefineSettings::default()).unwrap();
+        let plant = Plant {
+            robot: settings.truth,
+            uncertainty: MassUncertainty::NONE,
+            ..Plant::default()
+        };
+        let (q, tau) = e.simulate(&plant, &RefineSettings::default()).unwrap();
+        for i in 0..2 {
+            let dq: Vec<f64> = q[i].iter().zip(&log.q[i]).map(|(a, b)| a - b).collect();
+            let raw: Vec<f64> = tau[i].iter().zip(&log.tau[i]).map(|(a, b)| a - b).collect();
+            let dt = e.torque_filter.filtfilt(&raw);
+            // Below the noise of the tests' logs (encoder step / √12 = 1.4e-5 rad at
+            // 2^17 counts, σ = 0.005 N·m): only the differentiated reference velocity and
+            // the chatter at reversals that it perturbs differ from the experiment.
+            assert!(rms(&dq) < 5e-6, "joint {i}: position {}", rms(&dq));
+            assert!(rms(&dt) < 1e-3, "joint {i}: torque {}", rms(&dt));
+        }
+    }
+}
