@@ -81,8 +81,15 @@ const PAPER_STEP_BANDS: [(f64, f64); 3] = [(-0.01, 0.02), (-0.008, 0.009), (-0.0
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Study {
     Step,
-    Sine { payload_index: usize },
-    Compensation { index: usize },
+    /// The NRC step without friction compensation: shows what the compensation does to the
+    /// steady state.
+    StepUncompensated,
+    Sine {
+        payload_index: usize,
+    },
+    Compensation {
+        index: usize,
+    },
 }
 
 struct Case {
@@ -117,6 +124,18 @@ fn cases(robot: RobotParams) -> Vec<Case> {
             ),
         });
     }
+    cases.push(Case {
+        study: Study::StepUncompensated,
+        kind: ControlLawKind::Nrc,
+        scenario: Scenario::paper(
+            ControlLawKind::Nrc,
+            ReferenceSignal::Step(Step::default()),
+            FrictionModel::None,
+            0.0,
+            robot,
+            STEP_DURATION,
+        ),
+    });
     for (payload_index, &payload) in PAYLOADS.iter().enumerate() {
         for kind in ControlLawKind::ALL {
             cases.push(Case {
@@ -157,7 +176,7 @@ fn cases(robot: RobotParams) -> Vec<Case> {
 fn execute(case: Case) -> Result<Outcome> {
     let run = case.scenario.run()?;
     let window = match case.study {
-        Study::Step => STEP_WINDOW,
+        Study::Step | Study::StepUncompensated => STEP_WINDOW,
         _ => SINE_WINDOW,
     };
     let summary = RunSummary::new(&case.scenario.reference, &run, window)?;
@@ -608,7 +627,22 @@ fn step_section(out: &mut String, r: &Results) {
          −0.008° to 0.009° and PID's −0.01° to 0.02°).",
         &format!("widest band over both joints: NRC {wn:.5}°, MPD {wm:.5}°, PID {wp:.5}°."),
     );
-    let _ = writeln!(out);
+    let plain = r
+        .get(Study::StepUncompensated, ControlLawKind::Nrc)
+        .summary
+        .tracking
+        .band_deg;
+    let _ = writeln!(
+        out,
+        "\nWith full friction compensation the model-based controllers do not come to rest: \
+         the compensation, at the measured velocity and θ̈d = 0, and the plant's friction \
+         (whose Gaussian term reads the plant's own acceleration) do not cancel near zero \
+         velocity, and the arm hunts in a slow stick-slip cycle (it persists at a 0.1 ms \
+         control period: `scara simulate --reference step --control-period 1e-4 --substep \
+         1e-5`). The same NRC without friction compensation holds a band of \
+         {:.5}° to {:.5}° (joint 1) and {:.5}° to {:.5}° (joint 2).\n",
+        plain[0].0, plain[0].1, plain[1].0, plain[1].1
+    );
 }
 
 fn sine_section(out: &mut String, r: &Results) {
