@@ -41,21 +41,34 @@ fn separable_fit(c: &mut Criterion) {
     let mut data =
         Dataset::prepare(std::slice::from_ref(&log), &robot, &settings).expect("valid log");
     let start = fit(&mut data, &settings);
-    group.bench_function(
-        "output-error refinement (PID closed loop), 20 s at 1 kHz",
-        |b| {
-            b.iter(|| {
-                refine(
-                    std::slice::from_ref(&log),
-                    &robot,
-                    &start,
-                    &RefineSettings::default(),
-                    &|_, _| {},
-                )
-                .expect("refinement runs")
-            })
-        },
-    );
+    // The settings before the encoder error, the step tolerance and 16 iterations, for
+    // the ratio in the same run.
+    let previous = RefineSettings {
+        measurement_error_cutoff: None,
+        iterations: 12,
+        step_tolerance: 0.0,
+        ..RefineSettings::default()
+    };
+    for (name, refine_settings) in [
+        ("", RefineSettings::default()),
+        (", previous settings", previous),
+    ] {
+        group.bench_function(
+            format!("output-error refinement (PID closed loop{name}), 20 s at 1 kHz"),
+            |b| {
+                b.iter(|| {
+                    refine(
+                        std::slice::from_ref(&log),
+                        &robot,
+                        &start,
+                        &refine_settings,
+                        &|_, _| {},
+                    )
+                    .expect("refinement runs")
+                })
+            },
+        );
+    }
     group.finish();
 }
 

@@ -173,6 +173,7 @@ pub struct LevenbergMarquardt {
     nu: f64,
     normal: Option<(DMatrix<f64>, DVector<f64>)>,
     converged: bool,
+    se_tol: Option<f64>,
 }
 
 impl LevenbergMarquardt {
@@ -185,7 +186,39 @@ impl LevenbergMarquardt {
             nu: 2.0,
             normal: None,
             converged: false,
+            se_tol: None,
         }
+    }
+
+    /// Also converge when an accepted step moves every unknown by less than `tol` times
+    /// its standard error `√(σ² (JᵀJ)⁻¹ₖₖ)`, `σ² = ‖r‖²/m` (white-noise form, which is
+    /// never larger than an honest one for correlated residuals). For residuals that
+    /// are rough in the unknowns at the scale of their noise (a simulated closed loop with
+    /// switching friction), steps below that change nothing a statistic can see, and
+    /// the relative cost decrease may never fall below `ftol`.
+    pub fn with_standard_error_tolerance(mut self, tol: f64) -> Self {
+        self.se_tol = Some(tol);
+        self
+    }
+
+    /// Whether `step` is below `tol` standard errors at the point of `(a = JᵀJ, cost)`
+    /// with `m` residuals.
+    fn step_within_noise(
+        step: &DVector<f64>,
+        a: &DMatrix<f64>,
+        cost: f64,
+        m: usize,
+        tol: f64,
+    ) -> bool {
+        let n = a.nrows();
+        let d = DVector::<f64>::from_fn(n, |k, _| 1.0 / a[(k, k)].max(1e-300).sqrt());
+        let scaled = DMatrix::<f64>::from_fn(n, n, |p, q| a[(p, q)] * d[p] * d[q]);
+        let Some(ch) = scaled.cholesky() else {
+            return false;
+        };
+        let inv = ch.inverse();
+        let sigma2 = 2.0 * cost / m.max(1) as f64;
+        (0..n).all(|k| step[k].abs() <= tol * (inv[(k, k)] * sigma2).sqrt() * d[k])
     }
 }
 
@@ -294,7 +327,10 @@ where
                 .zip(&u)
                 .all(|(d, x)| d.abs() <= self.xtol * (x.abs() + self.xtol));
             let small_gain = cost - cost_t <= self.ftol * cost;
-            self.converged = small_step || small_gain;
+            let within_noise = self
+                .se_tol
+                .is_some_and(|t| Self::step_within_noise(&step, a, cost, r.len(), t));
+            self.converged = small_step || small_gain || within_noise;
             self.lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
             self.nu = 2.0;
             self.normal = None;
@@ -346,8 +382,28 @@ pub fn minimise<P: Residuals>(
     threads: usize,
     evaluations: &AtomicUsize,
 ) -> Minimum {
+    minimise_with(
+        problem,
+        u0,
+        LevenbergMarquardt::new(ftol, xtol),
+        iterations,
+        threads,
+        evaluations,
+    )
+}
+
+/// [`minimise`] with a configured `solver` (e.g.
+/// [`LevenbergMarquardt::with_standard_error_tolerance`]).
+pub fn minimise_with<P: Residuals>(
+    problem: &P,
+    u0: Vec<f64>,
+    solver: LevenbergMarquardt,
+    iterations: u64,
+    threads: usize,
+    evaluations: &AtomicUsize,
+) -> Minimum {
     let operator = NumericProblem::new(problem, threads, evaluations);
-    let result = Executor::new(operator, LevenbergMarquardt::new(ftol, xtol))
+    let result = Executor::new(operator, solver)
         .configure(|s| s.param(u0.clone()).max_iters(iterations))
         .run();
     match result {

@@ -11,9 +11,17 @@
 //! all 13 parameters with a forward-difference Jacobian, one closed-loop simulation per
 //! parameter, spread over threads.
 //!
+//! Statistics: output errors under a closed loop are correlated for seconds, so the
+//! covariance is a sandwich whose middle is an overlapping-batch-means estimate of the
+//! score's long-run covariance ([`RefineSettings::covariance_block`]), not `σ² (JᵀJ)⁻¹`.
+//! The search stops when its steps fall below a fraction of the standard errors
+//! ([`RefineSettings::step_tolerance`]): the closed loop with switching friction is rough
+//! in the parameters at about that scale, and smaller steps are not resolved.
+//!
 //! What it assumes, and the settings that change it ([`RefineSettings`]): the controller
-//! and its gains (the paper's PID by default), that the controller read the angles
-//! through the logged encoder resolution (none by default) and the exact velocities,
+//! and its gains (the paper's PID by default), that the controller read the angles with
+//! the encoder error found in the log (the logged angle minus its zero-phase low-pass,
+//! [`RefineSettings::measurement_error_cutoff`]) and the exact velocities,
 //! that the torque was held over each sample period (a zero-order hold at the log's
 //! rate), that the arm starts at the first logged angles, moving at the reference's
 //! velocity, with the controller's state (PID's integral) at zero, and the plant's
@@ -21,7 +29,7 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use nalgebra::{DMatrix, Vector2};
+use nalgebra::{DMatrix, DVector, Vector2};
 use scara_models::sim::integrate;
 use scara_models::{
     state, ControlInput, ControlLaw, ControlLawKind, Controller, MassUncertainty, NominalModel,
@@ -31,8 +39,7 @@ use scara_models::{
 use crate::error::IdentifyError;
 use crate::filter::LowPass;
 use crate::fit::{
-    sandwich_covariance, Estimate, FitReport, FitStatus, ParameterEstimate, Progress, NP,
-    PARAM_NAMES, PARAM_UNITS,
+    Estimate, FitReport, FitStatus, ParameterEstimate, Progress, NP, PARAM_NAMES, PARAM_UNITS,
 };
 use crate::lm::{self, Residuals};
 use crate::log::ExperimentLog;
@@ -56,9 +63,15 @@ pub struct RefineSettings {
     pub iterations: u64,
     /// Relative cost decrease of a step below which the search stops.
     pub tolerance: f64,
+    /// The search also stops when a step moves every parameter by less than this many
+    /// of its (white-noise) standard errors: the closed loop's output is rough in the
+    /// parameters at about that scale, so smaller steps are not resolved.
+    pub step_tolerance: f64,
     /// Threads for the simulations of the Jacobian.
     pub threads: usize,
-    /// Block length of the batch-means covariance estimate (s).
+    /// Window of the overlapping-batch-means covariance estimate (s): several times the
+    /// correlation time of the output errors, which under the PID loop is of the order of
+    /// a second for the positions.
     pub covariance_block: f64,
     /// Cut-off of the zero-phase low-pass through which the torque errors pass (Hz).
     /// The friction's switch on the sign of the acceleration makes the closed loop
@@ -66,6 +79,14 @@ pub struct RefineSettings {
     /// torque by 0.01 N·m for a few samples, which would make the torque error rough in
     /// the parameters. The positions need no filter.
     pub torque_cutoff: f64,
+    /// Cut-off (Hz) of the zero-phase low-pass that separates the logged angles into the
+    /// arm's smooth motion and the encoder's measurement error; the simulated controller
+    /// sees its simulated angle plus that logged error, as the experiment's controller saw
+    /// the true angle plus it. `None` feeds the simulated angles (through
+    /// [`RefineSettings::encoder_counts`]). The error is taken from the log once, so it
+    /// does not make the output error rough in the parameters, as quantising the simulated
+    /// angle would.
+    pub measurement_error_cutoff: Option<f64>,
 }
 
 impl Default for RefineSettings {
@@ -75,11 +96,13 @@ impl Default for RefineSettings {
             substeps: 10,
             encoder_counts: None,
             accel_filter_tau: Plant::default().accel_filter_tau,
-            iterations: 12,
+            iterations: 16,
             tolerance: 1e-6,
+            step_tolerance: 0.2,
             threads: 2,
-            covariance_block: 0.5,
+            covariance_block: 2.0,
             torque_cutoff: 8.0,
+            measurement_error_cutoff: Some(150.0),
         }
     }
 }
@@ -125,9 +148,10 @@ impl RefineSettings {
              start at the first logged angles with the reference velocity, controller state zero; \
              torque errors low-passed at {} Hz",
             self.substeps,
-            match self.encoder_counts {
-                Some(n) => format!("{n} counts/rev"),
-                None => "exact".to_owned(),
+            match (self.measurement_error_cutoff, self.encoder_counts) {
+                (Some(fc), _) => format!("error from the log (above {fc} Hz)"),
+                (None, Some(n)) => format!("{n} counts/rev"),
+                (None, None) => "exact".to_owned(),
             },
             self.torque_cutoff
         )
@@ -163,6 +187,8 @@ struct Experiment {
     q: [Vec<f64>; 2],
     tau: [Vec<f64>; 2],
     reference: Vec<ReferenceSample>,
+    /// Logged angle minus its low-passed value per joint (rad): the encoder's error.
+    measurement_error: Option<[Vec<f64>; 2]>,
 }
 
 impl Experiment {
@@ -197,7 +223,18 @@ impl Experiment {
                 ddq: Vector2::new(d(&dq[0], k), d(&dq[1], k)),
             })
             .collect();
+        let measurement_error = match settings.measurement_error_cutoff {
+            Some(fc) => {
+                let f = LowPass::butterworth(4, fc, 1.0 / dt)?;
+                Some([0, 1].map(|i| {
+                    let smooth = f.filtfilt(&log.q[i]);
+                    log.q[i].iter().zip(&smooth).map(|(a, b)| a - b).collect()
+                }))
+            }
+            None => None,
+        };
         Ok(Self {
+            measurement_error,
             dt,
             torque_filter: LowPass::butterworth(4, settings.torque_cutoff, 1.0 / dt)?,
             q: log.q.clone(),
@@ -220,11 +257,15 @@ impl Experiment {
         let mut q = [Vec::with_capacity(n), Vec::with_capacity(n)];
         let mut tau = [Vec::with_capacity(n), Vec::with_capacity(n)];
         for k in 0..n {
-            let input = ControlInput {
-                q: Vector2::new(
+            let seen = match &self.measurement_error {
+                Some(e) => Vector2::new(x[0] + e[0][k], x[1] + e[1][k]),
+                None => Vector2::new(
                     quantise(x[0], settings.encoder_counts),
                     quantise(x[1], settings.encoder_counts),
                 ),
+            };
+            let input = ControlInput {
+                q: seen,
                 dq: Vector2::new(x[2], x[3]),
                 reference: self.reference[k],
             };
@@ -345,6 +386,70 @@ impl Residuals for OutputError<'_> {
     }
 }
 
+/// Sandwich covariance `H⁻¹ S H⁻¹` of a least-squares estimate whose residuals are
+/// serially correlated, `H = JᵀJ`, with the long-run covariance `S` of the score
+/// `Σₜ gₜ`, `gₜ = Σ_c J_{tc} r_{tc}` (the `channels` rows of sample `t`), estimated per
+/// experiment by overlapping batch means over windows of `block[e]` samples (Meketon &
+/// Schmeiser 1984; asymptotically a Bartlett-kernel HAC estimate, and far less variable
+/// than disjoint blocks when the windows must be long). Experiments are independent: their
+/// `S` add. `None` if `H` is singular.
+fn overlapping_batch_means_covariance(
+    jac: &[Vec<f64>],
+    residual: &[f64],
+    channels: usize,
+    lengths: &[usize],
+    block: &[usize],
+) -> Option<DMatrix<f64>> {
+    let np = jac.len();
+    let hess = DMatrix::<f64>::from_fn(np, np, |a, b| {
+        jac[a].iter().zip(&jac[b]).map(|(x, y)| x * y).sum()
+    });
+    let mut meat = DMatrix::<f64>::zeros(np, np);
+    let mut row0 = 0;
+    for (&n, &b) in lengths.iter().zip(block) {
+        // Prefix sums of the score, sample by sample.
+        let mut prefix = DMatrix::<f64>::zeros(np, n + 1);
+        for t in 0..n {
+            for k in 0..np {
+                let g: f64 = (0..channels)
+                    .map(|c| {
+                        let row = row0 + t * channels + c;
+                        jac[k][row] * residual[row]
+                    })
+                    .sum();
+                prefix[(k, t + 1)] = prefix[(k, t)] + g;
+            }
+        }
+        row0 += n * channels;
+        let b = b.clamp(1, n);
+        let windows = n - b + 1;
+        let mean = prefix.column(n) / n as f64;
+        let mut s = DMatrix::<f64>::zeros(np, np);
+        let mut d = DVector::<f64>::zeros(np);
+        for j in 0..windows {
+            for k in 0..np {
+                d[k] = prefix[(k, j + b)] - prefix[(k, j)] - b as f64 * mean[k];
+            }
+            s.ger(1.0, &d, &d, 1.0);
+        }
+        // Long-run covariance per sample, with the OBM bias correction n/(n − b).
+        let per_sample = s / (windows as f64 * b as f64) * (n as f64 / (n - b).max(1) as f64);
+        meat += per_sample * n as f64;
+    }
+    let scale = DVector::<f64>::from_fn(np, |k, _| {
+        let v = hess[(k, k)];
+        if v > 0.0 {
+            1.0 / v.sqrt()
+        } else {
+            0.0
+        }
+    });
+    let scaled = DMatrix::<f64>::from_fn(np, np, |a, b| hess[(a, b)] * scale[a] * scale[b]);
+    let inv = scaled.cholesky()?.inverse();
+    let inv = DMatrix::<f64>::from_fn(np, np, |a, b| inv[(a, b)] * scale[a] * scale[b]);
+    Some(&inv * meat * &inv)
+}
+
 fn rms(x: &[f64]) -> f64 {
     (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt()
 }
@@ -402,12 +507,12 @@ pub fn refine(
     // (rad) nor the torques (N·m) dominate by their unit.
     problem.scale = [q0[0], q0[1], t0[0], t0[1]].map(|s| s.max(1e-12));
     let evaluations = AtomicUsize::new(0);
-    let m = lm::minimise(
+    let m = lm::minimise_with(
         &problem,
         u0.clone(),
+        lm::LevenbergMarquardt::new(settings.tolerance, 1e-6)
+            .with_standard_error_tolerance(settings.step_tolerance),
         settings.iterations,
-        settings.tolerance,
-        1e-6,
         settings.threads,
         &evaluations,
     );
@@ -424,19 +529,14 @@ pub fn refine(
     let jac = argmin::core::Jacobian::jacobian(&op, &u)
         .map_err(|e| IdentifyError::setting("refine", format!("Jacobian at the optimum: {e}")))?;
     let residual = problem.residuals(&u).unwrap_or_default();
-    let mut block = Vec::with_capacity(residual.len());
-    let mut blocks = 0;
-    for e in &experiments {
-        let size = ((settings.covariance_block / e.dt).round() as usize)
-            .min(e.reference.len() / 10)
-            .max(1);
-        for k in 0..e.reference.len() {
-            block.extend([blocks + k / size; 4]);
-        }
-        blocks += e.reference.len().div_ceil(size);
-    }
-    let cov = if jac.len() == NP && residual.len() == block.len() {
-        sandwich_covariance(&jac, &residual, &block, blocks)
+    let lengths: Vec<usize> = experiments.iter().map(|e| e.reference.len()).collect();
+    let block_seconds = settings.covariance_block;
+    let blocks: Vec<usize> = experiments
+        .iter()
+        .map(|e| ((block_seconds / e.dt).round() as usize).clamp(1, e.reference.len() / 4))
+        .collect();
+    let cov = if jac.len() == NP && residual.len() == 4 * lengths.iter().sum::<usize>() {
+        overlapping_batch_means_covariance(&jac, &residual, 4, &lengths, &blocks)
     } else {
         None
     };

@@ -11,7 +11,8 @@ use nalgebra::Vector2;
 use scara_identify::{
     demo_truth, design, fitted_params, fitted_toml, identify, standard_excitation, synthesize,
     write_atomically, ColumnMap, CurrentScaling, ExciteSettings, ExperimentLog, FitReport,
-    FitSettings, LogOptions, RefineSettings, SynthSettings, TorqueComparison, PARAM_NAMES,
+    FitSettings, FitStatus, LogOptions, RefineSettings, SynthSettings, TorqueComparison,
+    PARAM_NAMES,
 };
 use scara_models::{ControlLaw, Pid, RobotParams};
 
@@ -410,11 +411,19 @@ fn report_markdown(
                 r.rms_torque.1[0],
                 r.rms_torque.1[1]
             );
-            s +=
-                "- The refined standard errors come from the output error's Jacobian (batch-means \
-                  sandwich). On synthetic logs they are too small by a factor of about 2 to 3: \
-                  the refined values are closer to the truth than the separable ones, but their \
-                  95 % intervals miss it for most parameters. Read them as a lower bound.\n";
+            s += "- The refined standard errors come from the output error's Jacobian with an \
+                  overlapping-batch-means sandwich covariance (2 s windows: output errors under \
+                  a closed loop stay correlated for seconds). The simulated controller sees the \
+                  encoder error taken from the log (logged angle minus its 150 Hz low-pass). On \
+                  synthetic logs the truth lies inside 10 to 11 of the 13 intervals; the masses \
+                  m1, m2, m4 can be off by about 2.5 standard errors (the part of the encoder \
+                  error a low-pass cannot separate from the motion is not simulated).\n";
+            if r.status != FitStatus::Converged {
+                s += "- The search stopped at its iteration limit: the closed loop's output is \
+                      rough in the parameters near velocity reversals, and the last steps were \
+                      still larger than 0.2 standard errors. The values are usable; rerun from \
+                      them for a converged fit.\n";
+            }
             s += "\n| parameter | separable fit |\n|---|---|\n";
             for (n, v) in PARAM_NAMES.iter().zip(r.separable.values()) {
                 let _ = writeln!(s, "| {n} | {v:.5} |");
