@@ -21,6 +21,7 @@ use argmin::solver::neldermead::NelderMead;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector, Vector2};
+use scara_models::friction::gauss;
 use scara_models::{RobotParams, SignFunction};
 
 use crate::error::IdentifyError;
@@ -354,16 +355,6 @@ impl FrictionInput {
             self.sv * (1.0 - g) - p.l * big_g,
             self.sv * g - self.sv_sa * big_g,
         )
-    }
-}
-
-/// `exp(−r²)` given `r²`, zero beyond `r² = 40`, as [`friction_columns`] evaluates it.
-#[inline]
-fn gauss(r2: f64) -> f64 {
-    if r2 > 40.0 {
-        0.0
-    } else {
-        (-r2).exp()
     }
 }
 

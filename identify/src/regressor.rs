@@ -126,15 +126,7 @@ impl NonlinearParams {
     }
 }
 
-/// `exp(−r²)` given `r²`, zero beyond `r² = 40`, exactly as the model crate evaluates it.
-#[inline]
-fn gauss(r2: f64) -> f64 {
-    if r2 > 40.0 {
-        0.0
-    } else {
-        (-r2).exp()
-    }
-}
+use scara_models::friction::gauss;
 
 /// `sgn` with `sgn(0) = 0`.
 #[inline]

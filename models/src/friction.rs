@@ -141,7 +141,7 @@ fn stribeck(fc: f64, fs: f64, fv: f64, ws: f64, sv: f64, v: f64) -> f64 {
 /// `exp(−r²)` given `r²`, skipping the call where it is below 1e-17 (r² > 40): far under
 /// the last digit of any friction torque it multiplies.
 #[inline]
-fn gauss(r2: f64) -> f64 {
+pub fn gauss(r2: f64) -> f64 {
     if r2 > 40.0 {
         0.0
     } else {
