@@ -154,8 +154,13 @@ impl Plant {
     /// True masses `(m1, m2, m4)` at time `t` (kg): nominal plus `Δm(t)` plus payload.
     #[inline]
     pub fn masses(&self, t: f64) -> (f64, f64, f64) {
+        self.masses_at_phase((self.uncertainty.omega * t).sin())
+    }
+
+    /// True masses (kg) where the uncertainty's `sin(ω t)` is `s`.
+    #[inline]
+    pub fn masses_at_phase(&self, s: f64) -> (f64, f64, f64) {
         let u = &self.uncertainty;
-        let s = (u.omega * t).sin();
         (
             self.robot.m1 + u.dm1 * s,
             self.robot.m2 + u.dm2 * s,
@@ -175,7 +180,13 @@ impl Plant {
     /// `M`, `C` constants of the true arm at time `t`.
     #[inline]
     pub fn inertia_constants(&self, t: f64) -> InertiaConstants {
-        let (m1, m2, m4) = self.masses(t);
+        self.inertia_constants_at_phase((self.uncertainty.omega * t).sin())
+    }
+
+    /// `M`, `C` constants of the true arm where the uncertainty's `sin(ω t)` is `s`.
+    #[inline]
+    pub fn inertia_constants_at_phase(&self, s: f64) -> InertiaConstants {
+        let (m1, m2, m4) = self.masses_at_phase(s);
         InertiaConstants::new(&self.robot, m1, m2, m4)
     }
 

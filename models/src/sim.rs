@@ -58,40 +58,47 @@ impl StepSettings {
 /// One classic fourth-order Runge–Kutta step of `h` seconds with the torque held.
 #[inline]
 pub fn rk4_step(plant: &Plant, t: f64, x: &State, tau: &Vector2<f64>, h: f64) -> State {
-    let at_start = plant.inertia_constants(t);
-    rk4_step_from(plant, &at_start, t, x, tau, h).0
+    let [at_start, mid, end] = [t, t + 0.5 * h, t + h].map(|s| plant.inertia_constants(s));
+    rk4_stages(plant, [&at_start, &mid, &end], x, tau, h)
 }
 
-/// An RK4 step given the arm's constants at its start; returns the new state and the
-/// constants at its end, for the next step. The masses depend on time only, so each stage
-/// time's constants are computed once.
+/// An RK4 step given the arm's constants at its start, middle and end. The masses depend
+/// on time only, so each stage time's constants are computed once.
 #[inline]
-fn rk4_step_from(
+fn rk4_stages(
     plant: &Plant,
-    at_start: &InertiaConstants,
-    t: f64,
+    [at_start, mid, end]: [&InertiaConstants; 3],
     x: &State,
     tau: &Vector2<f64>,
     h: f64,
-) -> (State, InertiaConstants) {
-    let (mid, end) = (
-        plant.inertia_constants(t + 0.5 * h),
-        plant.inertia_constants(t + h),
-    );
+) -> State {
     let k1 = plant.derivative_with(at_start, x, tau);
-    let k2 = plant.derivative_with(&mid, &(x + k1 * (0.5 * h)), tau);
-    let k3 = plant.derivative_with(&mid, &(x + k2 * (0.5 * h)), tau);
-    let k4 = plant.derivative_with(&end, &(x + k3 * h), tau);
-    (x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), end)
+    let k2 = plant.derivative_with(mid, &(x + k1 * (0.5 * h)), tau);
+    let k3 = plant.derivative_with(mid, &(x + k2 * (0.5 * h)), tau);
+    let k4 = plant.derivative_with(end, &(x + k3 * h), tau);
+    x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
 }
 
 /// Integrate the plant from `t` over `n` RK4 steps of `h` with the torque held; returns
 /// the final state.
+///
+/// The uncertainty's `sin(ω t)` is evaluated once, at `t`, and carried to each stage time by
+/// exact rotation through `ω h/2` (the angle-addition formula); over one control period the
+/// rounding this adds stays near 1e-16, and it saves two `sin` calls per step.
 pub fn integrate(plant: &Plant, t: f64, x: &State, tau: &Vector2<f64>, h: f64, n: usize) -> State {
+    let w = plant.uncertainty.omega;
+    let (mut s, mut c) = (w * t).sin_cos();
+    let (sh, ch) = (0.5 * w * h).sin_cos();
+    let rotate = |s: f64, c: f64| (s * ch + c * sh, c * ch - s * sh);
     let mut x = *x;
-    let mut at_start = plant.inertia_constants(t);
-    for k in 0..n {
-        (x, at_start) = rk4_step_from(plant, &at_start, t + k as f64 * h, &x, tau, h);
+    let mut at_start = plant.inertia_constants_at_phase(s);
+    for _ in 0..n {
+        let (sm, cm) = rotate(s, c);
+        (s, c) = rotate(sm, cm);
+        let mid = plant.inertia_constants_at_phase(sm);
+        let end = plant.inertia_constants_at_phase(s);
+        x = rk4_stages(plant, [&at_start, &mid, &end], &x, tau, h);
+        at_start = end;
     }
     x
 }
@@ -227,6 +234,24 @@ mod tests {
         };
         assert!(bad.substeps().unwrap_err().to_string().contains("substep"));
         assert_eq!(StepSettings::default().substeps().unwrap(), 10);
+    }
+
+    #[test]
+    fn integrate_matches_single_steps_with_exact_sines() {
+        // The rotated sin(ωt) of `integrate` against `rk4_step`, which evaluates it anew.
+        let plant = Plant {
+            payload: 0.5,
+            ..Plant::default()
+        };
+        let x0 = state(Vector2::new(0.3, -0.2), Vector2::new(0.5, -0.4));
+        let tau = Vector2::new(0.8, -0.3);
+        let (t0, h, n) = (12.345, 1e-4, 50);
+        let mut x = x0;
+        for k in 0..n {
+            x = rk4_step(&plant, t0 + k as f64 * h, &x, &tau, h);
+        }
+        let y = integrate(&plant, t0, &x0, &tau, h, n);
+        assert!((x - y).amax() < 1e-13, "{}", (x - y).amax());
     }
 
     #[test]
