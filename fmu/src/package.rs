@@ -92,14 +92,16 @@ pub fn build_fmus(
         file: "robot parameters".to_owned(),
         message: e.to_string(),
     })?;
+    // Build every archive in memory first: a missing binary then leaves nothing on disk,
+    // not even the output folder.
+    let archives = [
+        fmu_archive(&ReferenceFmu::default(), lib_dir)?,
+        fmu_archive(&controller_model(robot), lib_dir)?,
+        fmu_archive(&plant_model(robot), lib_dir)?,
+    ];
     std::fs::create_dir_all(out_dir).map_err(|e| FmuError::io(out_dir, e))?;
     let mut staged = Staged::default();
     let result = (|| {
-        let archives = [
-            fmu_archive(&ReferenceFmu::default(), lib_dir)?,
-            fmu_archive(&controller_model(robot), lib_dir)?,
-            fmu_archive(&plant_model(robot), lib_dir)?,
-        ];
         let mut fmus = Vec::new();
         for (id, bytes) in MODEL_IDENTIFIERS.iter().zip(&archives) {
             fmus.push(staged.write(out_dir, &format!("{id}.fmu"), bytes)?);
