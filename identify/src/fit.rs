@@ -1407,17 +1407,7 @@ fn statistics(
             None => f64::INFINITY,
         })
         .collect();
-    let correlation = match &cov {
-        Some(c) => DMatrix::from_fn(NP, NP, |r, cc| {
-            let d = (c[(r, r)] * c[(cc, cc)]).sqrt();
-            if d > 0.0 {
-                c[(r, cc)] / d
-            } else {
-                f64::NAN
-            }
-        }),
-        None => DMatrix::from_element(NP, NP, f64::NAN),
-    };
+    let correlation = correlation_matrix(cov.as_ref());
     let parameters = (0..NP)
         .map(|k| ParameterEstimate {
             name: PARAM_NAMES[k],
@@ -1457,6 +1447,21 @@ pub fn identify(
     }
     report.validation_rms = held_out.as_ref().map(|v| v.residual_rms(&report.estimate));
     Ok((report, data, held_out))
+}
+
+/// The correlation matrix of a covariance; all NaN where there is none (a singular fit).
+pub(crate) fn correlation_matrix(cov: Option<&DMatrix<f64>>) -> DMatrix<f64> {
+    match cov {
+        Some(c) => DMatrix::from_fn(NP, NP, |r, cc| {
+            let d = (c[(r, r)] * c[(cc, cc)]).sqrt();
+            if d > 0.0 {
+                c[(r, cc)] / d
+            } else {
+                f64::NAN
+            }
+        }),
+        None => DMatrix::from_element(NP, NP, f64::NAN),
+    }
 }
 
 #[cfg(test)]

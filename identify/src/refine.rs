@@ -560,17 +560,7 @@ pub fn refine(
             }
         })
         .collect();
-    let correlation = match &cov {
-        Some(c) => DMatrix::from_fn(NP, NP, |r, cc| {
-            let d = (c[(r, r)] * c[(cc, cc)]).sqrt();
-            if d > 0.0 {
-                c[(r, cc)] / d
-            } else {
-                f64::NAN
-            }
-        }),
-        None => DMatrix::from_element(NP, NP, f64::NAN),
-    };
+    let correlation = crate::fit::correlation_matrix(cov.as_ref());
     let end = problem.errors(&u).unwrap_or_default();
     let (q1, t1) = channel_rms(&end);
     progress("refine", 1.0);
