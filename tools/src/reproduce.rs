@@ -548,7 +548,7 @@ fn report(r: &Results, robot: &RobotParams) -> String {
 
     let _ = writeln!(out, "## Figures\n");
     for (name, _) in FIGURES {
-        let _ = writeln!(out, "- [`{name}`]({name})");
+        let _ = writeln!(out, "![{name}]({name})\n");
     }
     out
 }
