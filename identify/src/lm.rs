@@ -8,7 +8,7 @@
 //! diagonal scaling, so parameters of different units need no hand scaling.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use argmin::core::{
     Error, Executor, IterState, Jacobian, Operator, Problem, Solver, State, TerminationReason,
@@ -165,7 +165,7 @@ pub fn normal_matrix(j: &Columns, r: &[f64]) -> (DMatrix<f64>, DVector<f64>) {
 /// moves every unknown by less than `xtol` relative to its size (plus `xtol`), or when
 /// the damping grows so large that no step is possible (a minimum to the accuracy of the
 /// differences).
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct LevenbergMarquardt {
     ftol: f64,
     xtol: f64,
@@ -174,6 +174,27 @@ pub struct LevenbergMarquardt {
     normal: Option<(DMatrix<f64>, DVector<f64>)>,
     converged: bool,
     se_tol: Option<f64>,
+    standard_errors: Option<StandardErrors>,
+    /// Standard errors at the current point, from `standard_errors`.
+    se_here: Option<Vec<f64>>,
+}
+
+/// Standard errors of the unknowns at a point, from the Jacobian columns and residuals
+/// there; `None` where they cannot be computed.
+pub type StandardErrors = Arc<dyn Fn(&Columns, &[f64]) -> Option<Vec<f64>> + Send + Sync>;
+
+impl std::fmt::Debug for LevenbergMarquardt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LevenbergMarquardt")
+            .field("ftol", &self.ftol)
+            .field("xtol", &self.xtol)
+            .field("lambda", &self.lambda)
+            .field("nu", &self.nu)
+            .field("converged", &self.converged)
+            .field("se_tol", &self.se_tol)
+            .field("standard_errors", &self.standard_errors.is_some())
+            .finish_non_exhaustive()
+    }
 }
 
 impl LevenbergMarquardt {
@@ -187,6 +208,8 @@ impl LevenbergMarquardt {
             normal: None,
             converged: false,
             se_tol: None,
+            standard_errors: None,
+            se_here: None,
         }
     }
 
@@ -198,6 +221,16 @@ impl LevenbergMarquardt {
     /// the relative cost decrease may never fall below `ftol`.
     pub fn with_standard_error_tolerance(mut self, tol: f64) -> Self {
         self.se_tol = Some(tol);
+        self
+    }
+
+    /// Measure the steps of [`Self::with_standard_error_tolerance`] in the standard
+    /// errors that `se` computes from the Jacobian and residuals at each point where the
+    /// Jacobian is taken (e.g. a sandwich for serially correlated residuals, whose
+    /// standard errors can be many times the white-noise ones) instead of the white-noise
+    /// form, which is used where `se` returns `None`.
+    pub fn with_standard_errors(mut self, se: StandardErrors) -> Self {
+        self.standard_errors = Some(se);
         self
     }
 
@@ -266,6 +299,7 @@ where
         if self.normal.is_none() {
             let j = problem.jacobian(&u)?;
             self.normal = Some(normal_matrix(&j, &r));
+            self.se_here = self.standard_errors.as_ref().and_then(|f| f(&j, &r));
         }
         let (a, g) = self.normal.as_ref().expect("just set");
         let n = u.len();
@@ -327,9 +361,10 @@ where
                 .zip(&u)
                 .all(|(d, x)| d.abs() <= self.xtol * (x.abs() + self.xtol));
             let small_gain = cost - cost_t <= self.ftol * cost;
-            let within_noise = self
-                .se_tol
-                .is_some_and(|t| Self::step_within_noise(&step, a, cost, r.len(), t));
+            let within_noise = self.se_tol.is_some_and(|t| match &self.se_here {
+                Some(se) if se.len() == n => (0..n).all(|k| step[k].abs() <= t * se[k]),
+                _ => Self::step_within_noise(&step, a, cost, r.len(), t),
+            });
             self.converged = small_step || small_gain || within_noise;
             self.lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
             self.nu = 2.0;
@@ -498,5 +533,20 @@ mod tests {
             "{m:?}"
         );
         assert!(m.cost < 1e-12);
+    }
+
+    #[test]
+    fn steps_within_the_given_standard_errors_count_as_converged() {
+        let t: Vec<f64> = (0..50).map(|k| 0.1 * k as f64).collect();
+        let y = t.iter().map(|t| 2.5 * (-0.7 * t).exp()).collect();
+        let p = Decay { t, y };
+        let evaluations = AtomicUsize::new(0);
+        // Standard errors far larger than any step: the first accepted step ends it,
+        // where the white-noise ones (σ ≈ 0 on exact data) would not.
+        let solver = LevenbergMarquardt::new(1e-15, 1e-12)
+            .with_standard_error_tolerance(0.2)
+            .with_standard_errors(Arc::new(|_: &Columns, _: &[f64]| Some(vec![1e3, 1e3])));
+        let m = minimise_with(&p, vec![2.0, 0.8], solver, 100, 1, &evaluations);
+        assert!(m.converged && m.iterations == 1, "{m:?}");
     }
 }

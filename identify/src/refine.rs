@@ -14,9 +14,12 @@
 //! Statistics: output errors under a closed loop are correlated for seconds, so the
 //! covariance is a sandwich whose middle is an overlapping-batch-means estimate of the
 //! score's long-run covariance ([`RefineSettings::covariance_block`]), not `σ² (JᵀJ)⁻¹`.
-//! The search stops when its steps fall below a fraction of the standard errors
-//! ([`RefineSettings::step_tolerance`]): the closed loop with switching friction is rough
-//! in the parameters at about that scale, and smaller steps are not resolved.
+//! The search stops when its steps fall below a fraction of those (sandwich) standard
+//! errors ([`RefineSettings::step_tolerance`]): the closed loop with switching friction
+//! is rough in the parameters, and the cost's jitter hides the gains of smaller steps.
+//! (The white-noise standard errors `σ² (JᵀJ)⁻¹` are 3 to 30 times smaller than the
+//! sandwich's; measured in them, the rule asked for steps far below that jitter, and the
+//! search could spend its iterations on rejected steps.)
 //!
 //! What it assumes, and the settings that change it ([`RefineSettings`]): the controller
 //! and its gains (the paper's PID by default), that the controller read the angles with
@@ -64,8 +67,10 @@ pub struct RefineSettings {
     /// Relative cost decrease of a step below which the search stops.
     pub tolerance: f64,
     /// The search also stops when a step moves every parameter by less than this many
-    /// of its (white-noise) standard errors: the closed loop's output is rough in the
-    /// parameters at about that scale, so smaller steps are not resolved.
+    /// of its standard errors (the same batch-means sandwich as the reported ones, at the
+    /// point the step starts from): the closed loop's output is rough in the parameters,
+    /// so the cost does not resolve smaller steps, and they change nothing a statistic
+    /// can see.
     pub step_tolerance: f64,
     /// Threads for the simulations of the Jacobian.
     pub threads: usize,
@@ -506,12 +511,35 @@ pub fn refine(
     // Each channel weighted by its error at the start, so that neither the positions
     // (rad) nor the torques (N·m) dominate by their unit.
     problem.scale = [q0[0], q0[1], t0[0], t0[1]].map(|s| s.max(1e-12));
+    let lengths: Vec<usize> = experiments.iter().map(|e| e.reference.len()).collect();
+    let block_seconds = settings.covariance_block;
+    let blocks: Vec<usize> = experiments
+        .iter()
+        .map(|e| ((block_seconds / e.dt).round() as usize).clamp(1, e.reference.len() / 4))
+        .collect();
+    let covariance = move |jac: &[Vec<f64>], residual: &[f64]| -> Option<DMatrix<f64>> {
+        if jac.len() == NP && residual.len() == 4 * lengths.iter().sum::<usize>() {
+            overlapping_batch_means_covariance(jac, residual, 4, &lengths, &blocks)
+        } else {
+            None
+        }
+    };
+    let covariance = std::sync::Arc::new(covariance);
+    // The stopping rule measures steps in the standard errors that will be reported.
+    let standard_errors: lm::StandardErrors = {
+        let covariance = covariance.clone();
+        std::sync::Arc::new(move |jac: &lm::Columns, residual: &[f64]| {
+            let c = covariance(jac, residual)?;
+            Some((0..NP).map(|k| c[(k, k)].max(0.0).sqrt()).collect())
+        })
+    };
     let evaluations = AtomicUsize::new(0);
     let m = lm::minimise_with(
         &problem,
         u0.clone(),
         lm::LevenbergMarquardt::new(settings.tolerance, 1e-6)
-            .with_standard_error_tolerance(settings.step_tolerance),
+            .with_standard_error_tolerance(settings.step_tolerance)
+            .with_standard_errors(standard_errors),
         settings.iterations,
         settings.threads,
         &evaluations,
@@ -529,17 +557,7 @@ pub fn refine(
     let jac = argmin::core::Jacobian::jacobian(&op, &u)
         .map_err(|e| IdentifyError::setting("refine", format!("Jacobian at the optimum: {e}")))?;
     let residual = problem.residuals(&u).unwrap_or_default();
-    let lengths: Vec<usize> = experiments.iter().map(|e| e.reference.len()).collect();
-    let block_seconds = settings.covariance_block;
-    let blocks: Vec<usize> = experiments
-        .iter()
-        .map(|e| ((block_seconds / e.dt).round() as usize).clamp(1, e.reference.len() / 4))
-        .collect();
-    let cov = if jac.len() == NP && residual.len() == 4 * lengths.iter().sum::<usize>() {
-        overlapping_batch_means_covariance(&jac, &residual, 4, &lengths, &blocks)
-    } else {
-        None
-    };
+    let cov = covariance(&jac, &residual);
     let values = estimate.values();
     let parameters: Vec<ParameterEstimate> = (0..NP)
         .map(|k| {

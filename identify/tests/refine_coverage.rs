@@ -72,6 +72,9 @@ fn refined_intervals_cover_the_truth_on_seed_11() {
     refined_coverage(11);
 }
 
+// Seed 3 also converges here, but its last step is 0.198 standard errors against the
+// 0.2 tolerance: too close to assert on machines whose libm may round differently.
+
 #[test]
 fn refined_intervals_cover_the_truth_on_seed_5() {
     refined_coverage(5);
