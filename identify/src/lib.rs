@@ -37,7 +37,7 @@ pub use fit::{
     OuterSearch, ParameterEstimate, TorqueComparison, PARAM_NAMES,
 };
 pub use log::{ColumnMap, CurrentScaling, ExperimentLog, LogOptions};
-pub use output::{fitted_params, fitted_toml, write_atomically};
+pub use output::{fitted_params, fitted_toml};
 pub use refine::{refine, RefineSettings, Refinement};
 pub use regressor::NonlinearParams;
 pub use synth::{demo_truth, standard_excitation, synthesize, SynthSettings};

@@ -1,8 +1,5 @@
 //! The fitted-parameter file (`--params`) and atomic file writing.
 
-use std::io::Write;
-use std::path::Path;
-
 use scara_models::FittedParams;
 use toml::{Table, Value};
 
@@ -143,52 +140,4 @@ fn floats(v: &[f64]) -> Value {
 /// Serialise a fitted-parameter file.
 pub fn fitted_toml(params: &FittedParams) -> Result<String, IdentifyError> {
     toml::to_string(params).map_err(|e| IdentifyError::setting("fitted parameters", e.to_string()))
-}
-
-/// Write `contents` to `path` atomically: into a temporary file in the same folder, synced,
-/// then renamed over `path`. On any error the temporary file is removed and `path` is left
-/// as it was.
-pub fn write_atomically(path: &Path, contents: &[u8]) -> Result<(), IdentifyError> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| IdentifyError::io(path, "not a file name"))?
-        .to_string_lossy()
-        .into_owned();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(contents)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        IdentifyError::io(path, e)
-    })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn atomic_write_replaces_or_leaves_nothing() {
-        let dir = std::env::temp_dir().join(format!("scara-identify-out-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("fitted.toml");
-        write_atomically(&path, b"m1 = 0.5\n").unwrap();
-        write_atomically(&path, b"m1 = 0.6\n").unwrap();
-        assert_eq!(std::fs::read_to_string(&path).unwrap(), "m1 = 0.6\n");
-        // A folder that does not exist: an error, and nothing left behind.
-        let bad = dir.join("missing").join("fitted.toml");
-        let e = write_atomically(&bad, b"x").unwrap_err();
-        assert!(e.to_string().contains("fitted.toml"), "{e}");
-        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
-        assert_eq!(left.len(), 1, "only fitted.toml remains");
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
 }

@@ -3,9 +3,9 @@
 //! back, fitted, and checked against the truth.
 
 use scara_identify::{
-    demo_truth, fitted_params, fitted_toml, identify, standard_excitation, synthesize,
-    write_atomically, Dataset, Estimate, ExperimentLog, FitSettings, FitStatus, LogOptions,
-    RefineSettings, SynthSettings, PARAM_NAMES,
+    demo_truth, fitted_params, fitted_toml, identify, standard_excitation, synthesize, Dataset,
+    Estimate, ExperimentLog, FitSettings, FitStatus, LogOptions, RefineSettings, SynthSettings,
+    PARAM_NAMES,
 };
 use scara_models::{FittedParams, RobotParams};
 
@@ -138,7 +138,7 @@ fn fit_recovers_the_truth_with_honest_intervals() {
     // The fitted file is what `--params` reads, and moves the nominal robot to the truth.
     let path = dir.join("fitted.toml");
     let file = fitted_params(&report);
-    write_atomically(&path, fitted_toml(&file).unwrap().as_bytes()).unwrap();
+    std::fs::write(&path, fitted_toml(&file).unwrap()).unwrap();
     let back = FittedParams::from_toml_file(&path).unwrap();
     let fit_table = back.fit.as_ref().unwrap();
     assert_eq!(fit_table["status"].as_str(), Some("converged"));

@@ -10,12 +10,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector2;
 use scara_identify::{
     demo_truth, design, fitted_params, fitted_toml, identify, standard_excitation, synthesize,
-    write_atomically, ColumnMap, CurrentScaling, ExciteSettings, ExperimentLog, FitReport,
-    FitSettings, FitStatus, LogOptions, RefineSettings, SynthSettings, TorqueComparison,
-    PARAM_NAMES,
+    ColumnMap, CurrentScaling, ExciteSettings, ExperimentLog, FitReport, FitSettings, FitStatus,
+    LogOptions, RefineSettings, SynthSettings, TorqueComparison, PARAM_NAMES,
 };
 use scara_models::{ControlLaw, Pid, RobotParams};
 
+use crate::output::write_bytes;
 use crate::plot::{panels, Panel, Series};
 
 /// Fit friction and nominal masses from experiment logs.
@@ -234,7 +234,7 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
     bar.finish_and_clear();
     let (report, data, held_out) = result?;
     let text = fitted_toml(&fitted_params(&report))?;
-    write_atomically(&args.out, text.as_bytes())?;
+    write_bytes(&args.out, text.as_bytes())?;
     println!("{}", summary(&report));
     println!("wrote {}", args.out.display());
     if let Some(dir) = &args.report {
@@ -248,7 +248,7 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
             plot_comparison(&dir.join("validation.png"), v)?;
         }
         let md = report_markdown(&report, &args.logs, args.validate.as_deref(), fitted.len());
-        write_atomically(&dir.join("report.md"), md.as_bytes())?;
+        write_bytes(&dir.join("report.md"), md.as_bytes())?;
         println!("wrote {}", dir.join("report.md").display());
     }
     Ok(())
@@ -482,10 +482,10 @@ pub fn run_synth(args: &SynthArgs) -> Result<()> {
     for (name, log) in [("train.csv", &train), ("validate.csv", &validate)] {
         let mut buf = Vec::new();
         log.write_csv(&mut buf)?;
-        write_atomically(&args.out.join(name), &buf)?;
+        write_bytes(&args.out.join(name), &buf)?;
     }
     let truth_text = toml::to_string(&settings.truth)?;
-    write_atomically(&args.out.join("truth.toml"), truth_text.as_bytes())?;
+    write_bytes(&args.out.join("truth.toml"), truth_text.as_bytes())?;
     println!(
         "wrote {}/train.csv, validate.csv ({} s each, PID, {} counts/rev, σ = {} N·m) and truth.toml",
         args.out.display(),
@@ -519,7 +519,7 @@ pub fn run_excite(args: &ExciteArgs) -> Result<()> {
     let excitation = excitation?;
     let mut buf = Vec::new();
     scara_identify::excite::write_csv(&excitation.series, args.duration, args.rate, &mut buf)?;
-    write_atomically(&args.out, &buf)?;
+    write_bytes(&args.out, &buf)?;
     println!(
         "wrote {}: condition number {:.1}, peak |q| {:.3} / {:.3} rad, peak |dq| {:.3} / {:.3} rad/s",
         args.out.display(),

@@ -48,3 +48,35 @@ pub fn write_bytes(target: &Path, bytes: &[u8]) -> Result<()> {
             .with_context(|| format!("{}: cannot write", target.display()))
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_replaces_or_leaves_nothing() {
+        let dir = std::env::temp_dir().join(format!("scara-output-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("fitted.toml");
+        write_bytes(&path, b"m1 = 0.5\n").unwrap();
+        write_bytes(&path, b"m1 = 0.6\n").unwrap();
+        assert_eq!(fs::read_to_string(&path).unwrap(), "m1 = 0.6\n");
+        // A folder that does not exist: an error naming it, and nothing left behind.
+        let bad = dir.join("missing").join("fitted.toml");
+        let e = write_bytes(&bad, b"x").unwrap_err();
+        assert!(e.to_string().contains("missing"), "{e}");
+        // A writer that fails: the target keeps its contents, no temporary file stays.
+        let failed = write_atomically(&path, |temp| {
+            fs::write(temp, "half")?;
+            anyhow::bail!("simulated failure")
+        });
+        assert!(failed.is_err());
+        assert_eq!(fs::read_to_string(&path).unwrap(), "m1 = 0.6\n");
+        assert_eq!(
+            fs::read_dir(&dir).unwrap().count(),
+            1,
+            "only fitted.toml remains"
+        );
+        fs::remove_dir_all(&dir).unwrap();
+    }
+}
