@@ -21,6 +21,22 @@ pub struct ControlInput {
     pub reference: ReferenceSample,
 }
 
+impl From<[f64; 10]> for ControlInput {
+    /// From `[q1, q2, dq1, dq2, qd1, qd2, dqd1, dqd2, ddqd1, ddqd2]`, the order of the
+    /// controller FMU's inputs.
+    fn from(u: [f64; 10]) -> Self {
+        ControlInput {
+            q: Vector2::new(u[0], u[1]),
+            dq: Vector2::new(u[2], u[3]),
+            reference: ReferenceSample {
+                q: Vector2::new(u[4], u[5]),
+                dq: Vector2::new(u[6], u[7]),
+                ddq: Vector2::new(u[8], u[9]),
+            },
+        }
+    }
+}
+
 impl ControlInput {
     /// Tracking error `e = θ − θd` (19).
     pub fn error(&self) -> Vector2<f64> {

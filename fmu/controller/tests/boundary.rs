@@ -5,12 +5,9 @@
 mod harness;
 
 use harness::{Fmu, ERROR, OK};
-use nalgebra::Vector2;
 use scara_fmu::models::ControllerFmu;
 use scara_fmu::FmuModel;
-use scara_models::{
-    ControlInput, ControlLaw, ControlLawKind, Controller, NominalModel, ReferenceSample,
-};
+use scara_models::{ControlInput, ControlLaw, ControlLawKind, Controller, NominalModel};
 
 fn vr(name: &str) -> u32 {
     ControllerFmu::variables()
@@ -48,15 +45,7 @@ fn input_at(k: usize) -> [f64; 10] {
 }
 
 fn control_input(u: &[f64; 10]) -> ControlInput {
-    ControlInput {
-        q: Vector2::new(u[0], u[1]),
-        dq: Vector2::new(u[2], u[3]),
-        reference: ReferenceSample {
-            q: Vector2::new(u[4], u[5]),
-            dq: Vector2::new(u[6], u[7]),
-            ddq: Vector2::new(u[8], u[9]),
-        },
-    }
+    ControlInput::from(*u)
 }
 
 /// Drive `f` and an in-process law side by side; the torques must be identical.

@@ -5,8 +5,7 @@
 
 use nalgebra::Vector2;
 use scara_models::{
-    ControlInput, ControlLaw, Controller, ModelBasedPd, NominalModel, Pid, ReferenceSample,
-    RobustController,
+    ControlInput, ControlLaw, Controller, ModelBasedPd, NominalModel, Pid, RobustController,
 };
 use serde::{Deserialize, Serialize};
 
@@ -90,16 +89,7 @@ impl ControllerFmu {
     }
 
     fn input(&self) -> ControlInput {
-        let u = &self.inputs;
-        ControlInput {
-            q: Vector2::new(u[0], u[1]),
-            dq: Vector2::new(u[2], u[3]),
-            reference: ReferenceSample {
-                q: Vector2::new(u[4], u[5]),
-                dq: Vector2::new(u[6], u[7]),
-                ddq: Vector2::new(u[8], u[9]),
-            },
-        }
+        ControlInput::from(self.inputs)
     }
 
     /// The nominal model, read-only.
