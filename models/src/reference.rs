@@ -255,11 +255,6 @@ impl TabulatedTrajectory {
         let [time, q1, q2] = data;
         Self::new(time, q1, q2).map_err(|e| e.in_file(&file))
     }
-
-    /// First and last sample time (s).
-    pub fn span(&self) -> (f64, f64) {
-        (self.time[0], self.time[self.time.len() - 1])
-    }
 }
 
 fn data_error(file: &str, line: usize, column: Option<&str>, message: String) -> ModelError {

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::control::{ControlInput, Controller};
 use crate::dynamics::InertiaConstants;
 use crate::error::ModelError;
-use crate::plant::{angles, filtered_accelerations, velocities, Plant, State};
+use crate::plant::{angles, velocities, Plant, State};
 use crate::reference::Reference;
 
 /// Step sizes of a closed-loop simulation.
@@ -210,11 +210,6 @@ pub fn simulate<C: Controller + ?Sized, R: Reference + ?Sized>(
         controller.advance(&input, period);
     }
     Ok(Trajectory { samples })
-}
-
-/// The plant's friction torque along a recorded sample (N·m), for reports.
-pub fn friction_at(plant: &Plant, s: &Sample) -> Vector2<f64> {
-    plant.friction_torque(&velocities(&s.x), &filtered_accelerations(&s.x))
 }
 
 #[cfg(test)]
