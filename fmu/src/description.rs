@@ -511,6 +511,23 @@ mod tests {
     }
 
     #[test]
+    fn enumerations_follow_the_domain_enums() {
+        use crate::variables::{FRICTION_MODEL, GAUSSIAN_FORM};
+        let names = |c: &Choice| c.items.iter().map(|i| i.0).collect::<Vec<_>>();
+        let forms: Vec<_> = scara_models::GaussianForm::ALL.map(|f| f.name()).to_vec();
+        assert_eq!(names(&GAUSSIAN_FORM), forms);
+        let models: Vec<_> = scara_models::FrictionModel::ALL.map(|m| m.name()).to_vec();
+        assert_eq!(names(&FRICTION_MODEL), models);
+        // Both FMUs default to the odd form, and say so in their descriptions.
+        for xml in [
+            model_description(&PlantFmu::default(), 10.0),
+            model_description(&ControllerFmu::default(), 10.0),
+        ] {
+            assert!(xml.contains("<Enumeration declaredType=\"GaussianForm\" start=\"1\"/>"));
+        }
+    }
+
+    #[test]
     fn guid_follows_start_values_and_models() {
         let a = guid(&PlantFmu::default());
         assert_eq!(a, guid(&PlantFmu::default()));

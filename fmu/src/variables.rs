@@ -329,7 +329,27 @@ pub static SIGN_FUNCTION: Choice = Choice {
     description: "How sgn(v) of a joint velocity is evaluated",
     items: &[
         ("exact", "sgn(v) with sgn(0) = 0"),
-        ("smooth", "tanh(v/sign_epsilon)"),
+        (
+            "smooth",
+            "tanh(v/sign_epsilon); sgn(a) in the Gaussian amplitude ramped over |a| < sign_accel_epsilon",
+        ),
+    ],
+};
+
+/// The form of the Gaussian reversal term of the full friction law; item `k` is
+/// `scara_models::GaussianForm::ALL[k − 1]`.
+pub static GAUSSIAN_FORM: Choice = Choice {
+    type_name: "GaussianForm",
+    description: "Form of the Gaussian reversal term (17)",
+    items: &[
+        (
+            "odd",
+            "sgn(v) s exp(-(v/v_i)^2): the same friction in both directions",
+        ),
+        (
+            "printed",
+            "s exp(-(v/v_i)^2) as printed in (17): not direction-symmetric",
+        ),
     ],
 };
 
@@ -362,8 +382,9 @@ pub static REFERENCE_KIND: Choice = Choice {
 };
 
 /// Every enumeration type, in declaration order.
-pub static CHOICES: [&Choice; 4] = [
+pub static CHOICES: [&Choice; 5] = [
     &FRICTION_MODEL,
+    &GAUSSIAN_FORM,
     &SIGN_FUNCTION,
     &CONTROL_LAW,
     &REFERENCE_KIND,

@@ -8,7 +8,7 @@ use nalgebra::{SMatrix, Vector2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use scara_models::{FourierSeries, Reference, RobotParams, SignFunction};
+use scara_models::{FourierSeries, GaussianForm, Reference, RobotParams, SignFunction};
 
 use crate::error::IdentifyError;
 use crate::regressor::{friction_columns, MassRegressor, NonlinearParams};
@@ -91,6 +91,7 @@ struct Design<'a> {
     settings: &'a ExciteSettings,
     regressor: MassRegressor,
     friction: NonlinearParams,
+    gaussian: GaussianForm,
 }
 
 impl Design<'_> {
@@ -158,8 +159,13 @@ impl Design<'_> {
             let r = series.sample(period * j as f64 / n as f64);
             let (_, y) = self.regressor.eval(r.q[1], &r.dq, &r.ddq);
             for i in 0..2 {
-                let (pc, ps) =
-                    friction_columns(&self.friction, SignFunction::default(), r.dq[i], r.ddq[i]);
+                let (pc, ps) = friction_columns(
+                    &self.friction,
+                    self.gaussian,
+                    SignFunction::default(),
+                    r.dq[i],
+                    r.ddq[i],
+                );
                 let mut row = [0.0; 9];
                 row[0] = y[0][i];
                 row[1] = y[1][i];
@@ -214,6 +220,7 @@ pub fn design(settings: &ExciteSettings, robot: &RobotParams) -> Result<Excitati
         settings,
         regressor: MassRegressor::new(robot),
         friction: NonlinearParams::of(robot),
+        gaussian: robot.friction.gaussian,
     };
     let dim = 2 * (2 * h - 1);
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);

@@ -21,8 +21,8 @@ use argmin::solver::neldermead::NelderMead;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector, Vector2};
-use scara_models::friction::gauss;
-use scara_models::{RobotParams, SignFunction};
+use scara_models::friction::FrictionSample;
+use scara_models::{GaussianForm, RobotParams, SignFunction};
 
 use crate::error::IdentifyError;
 use crate::filter::{derivative, LowPass};
@@ -276,7 +276,7 @@ impl Estimate {
 struct PreparedLog {
     file: String,
     /// What the friction regressor reads at each sample of the whole log, both joints.
-    friction: Vec<[FrictionInput; 2]>,
+    friction: Vec<[FrictionSample; 2]>,
     /// Kept samples `lo..hi`.
     lo: usize,
     hi: usize,
@@ -294,6 +294,8 @@ pub struct Dataset {
     logs: Vec<PreparedLog>,
     /// Kept samples per joint, all logs together.
     n: usize,
+    /// Form of the Gaussian reversal term of the regressor.
+    gaussian: GaussianForm,
     /// Filtered measured torque (N·m).
     tau: [Vec<f64>; 2],
     /// Filtered measured torque less the filtered torque of the known inertias (N·m).
@@ -309,53 +311,6 @@ pub struct Dataset {
     fixed_gram: [[[f64; 4]; 4]; 2],
     fixed_h: [[f64; 4]; 2],
     yy: f64,
-}
-
-/// The parts of a joint's friction regressor that do not depend on `ωs, d, c, l`, at one
-/// sample, so that each cost evaluation only evaluates the two Gaussians
-/// ([`friction_columns`] written out).
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct FrictionInput {
-    /// `sign(v)` of the friction model.
-    sv: f64,
-    /// `sign(v) · sgn(a)`.
-    sv_sa: f64,
-    /// `v²` (rad²/s²).
-    v2: f64,
-    /// `|a|` (rad/s²).
-    abs_a: f64,
-    /// `a · sgn(v)` (rad/s²).
-    a_sgn_v: f64,
-}
-
-impl FrictionInput {
-    fn new(sign: SignFunction, v: f64, a: f64) -> Self {
-        let (sv, sa) = (sign.of(v), scara_models::friction::sgn(a));
-        Self {
-            sv,
-            sv_sa: sv * sa,
-            v2: v * v,
-            abs_a: a.abs(),
-            a_sgn_v: a * scara_models::friction::sgn(v),
-        }
-    }
-
-    /// `(φc, φs)`; `inv_ws2 = 1/ωs²`.
-    #[inline]
-    fn columns(&self, p: &NonlinearParams, inv_ws2: f64) -> (f64, f64) {
-        let g = gauss(self.v2 * inv_ws2);
-        // v_i = a ωs (d sgn a + c sgn v), zero when a = 0.
-        let vi = p.ws * (p.d * self.abs_a + p.c * self.a_sgn_v);
-        let big_g = if vi == 0.0 {
-            0.0
-        } else {
-            gauss(self.v2 / (vi * vi))
-        };
-        (
-            self.sv * (1.0 - g) - p.l * big_g,
-            self.sv * g - self.sv_sa * big_g,
-        )
-    }
 }
 
 /// The parallel-filtered friction columns `φc, φs` of both joints for some `ωs, d, c, l`.
@@ -390,6 +345,7 @@ impl Dataset {
         let mut data = Dataset {
             logs: Vec::new(),
             n: 0,
+            gaussian: robot.friction.gaussian,
             tau: Default::default(),
             y: Default::default(),
             mass: Default::default(),
@@ -478,9 +434,9 @@ impl Dataset {
                 data.viscous[i].extend(keep(&v[i]));
             }
             data.n += hi - lo;
-            let sign = settings.sign;
+            let (form, sign) = (robot.friction.gaussian, settings.sign);
             let friction = (0..n)
-                .map(|k| [0, 1].map(|i| FrictionInput::new(sign, v[i][k], a_friction[i][k])))
+                .map(|k| [0, 1].map(|i| FrictionSample::new(form, sign, v[i][k], a_friction[i][k])))
                 .collect();
             data.logs.push(PreparedLog {
                 file: log.file.clone(),
@@ -580,8 +536,8 @@ impl Dataset {
                     log.friction.len(),
                     |k| {
                         let [j0, j1] = &log.friction[k];
-                        let (c0, s0) = j0.columns(p, inv_ws2);
-                        let (c1, s1) = j1.columns(p, inv_ws2);
+                        let (c0, s0) = j0.columns(p.ws, p.d, p.c, p.l, inv_ws2);
+                        let (c1, s1) = j1.columns(p.ws, p.d, p.c, p.l, inv_ws2);
                         [c0, s0, c1, s1]
                     },
                     scratch,
@@ -1104,6 +1060,8 @@ pub struct FitReport {
     pub validation_rms: Option<[f64; 2]>,
     /// Whether the search ended with `d > c` and the two were swapped (same torques).
     pub swapped_dc: bool,
+    /// The form of the Gaussian reversal term fitted (the robot description's).
+    pub gaussian: GaussianForm,
     /// Residuals fitted (both joints).
     pub residuals: usize,
     /// Cost evaluations of the outer search.
@@ -1249,6 +1207,7 @@ pub fn fit_with_progress(
         rms: data.residual_rms(&estimate),
         validation_rms: None,
         swapped_dc,
+        gaussian: data.gaussian,
         residuals: data.residual_count(),
         evaluations: evaluations.load(Ordering::Relaxed),
         runs,
@@ -1488,40 +1447,6 @@ mod tests {
             "{x:?}"
         );
         assert!((x[2] - 3.0).abs() < 1e-6);
-    }
-
-    #[test]
-    fn precomputed_friction_inputs_give_the_regressor_columns() {
-        let p = NonlinearParams {
-            ws: 0.045,
-            d: 1.6,
-            c: 2.7,
-            l: 0.2,
-        };
-        let mut seed = 7_u64;
-        let mut uniform = |lo: f64, hi: f64| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
-        };
-        for sign in [SignFunction::Exact, SignFunction::default()] {
-            for k in 0..3000 {
-                let scale = if k % 2 == 0 { 0.1 } else { 2.0 };
-                let v = if k % 11 == 0 {
-                    0.0
-                } else {
-                    uniform(-scale, scale)
-                };
-                let a = if k % 7 == 0 { 0.0 } else { uniform(-8.0, 8.0) };
-                let fast = FrictionInput::new(sign, v, a).columns(&p, 1.0 / (p.ws * p.ws));
-                let reference = crate::regressor::friction_columns(&p, sign, v, a);
-                assert!(
-                    (fast.0 - reference.0).abs() < 1e-12 && (fast.1 - reference.1).abs() < 1e-12,
-                    "v {v} a {a}: {fast:?} vs {reference:?}"
-                );
-            }
-        }
     }
 
     #[test]

@@ -129,6 +129,7 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
         d: Some(v[10]),
         c: Some(v[11]),
         l: Some(v[12]),
+        gaussian: Some(report.gaussian),
         fit: Some(fit),
     }
 }

@@ -2,7 +2,8 @@
 //! given `ωs, d, c, l`, linear in each joint's `fc, fs, fv` (MODEL.md section 5).
 
 use nalgebra::Vector2;
-use scara_models::{InertiaConstants, RobotParams, SignFunction};
+use scara_models::friction::FrictionSample;
+use scara_models::{GaussianForm, InertiaConstants, RobotParams, SignFunction};
 
 /// The rigid-body torque `M(q) q̈ + C(q, q̇) q̇` as `τ0 + Σ_j m_j Y_j`: `τ0` from the CAD
 /// inertias and the motor mass (`I1, I2, m3`), `Y_j` the torque per kilogram of `m1`,
@@ -126,41 +127,23 @@ impl NonlinearParams {
     }
 }
 
-use scara_models::friction::gauss;
-
-/// `sgn` with `sgn(0) = 0`.
-#[inline]
-fn sgn(x: f64) -> f64 {
-    scara_models::friction::sgn(x)
-}
-
 /// A joint's friction regressor: `F = fc·φc + fs·φs + fv·v` for the modified Stribeck
-/// model (16)–(17) with the given nonlinear parameters; returns `(φc, φs)`.
-///
-/// Expanding (16)–(17): `F = [fc + (fs − fc) g] sv + fv v − (sv sa fs + fc l) G` with
-/// `g = exp(−(v/ωs)²)`, `G = exp(−(v/v_i)²)`, so `φc = sv (1 − g) − l G` and
-/// `φs = sv g − sv sa G`.
+/// model (16)–(17) in `form` with the given nonlinear parameters; returns `(φc, φs)`
+/// (the model crate's [`FrictionSample`], which also holds the expansion).
 #[inline]
-pub fn friction_columns(p: &NonlinearParams, sign: SignFunction, v: f64, a: f64) -> (f64, f64) {
-    let sv = sign.of(v);
-    let r = v / p.ws;
-    let g = gauss(r * r);
-    let sa = sgn(a);
-    let vi = a * p.ws * (p.d * sa + p.c * sgn(v));
-    let big_g = if a == 0.0 || vi == 0.0 {
-        0.0
-    } else {
-        let r = v / vi;
-        gauss(r * r)
-    };
-    (sv * (1.0 - g) - p.l * big_g, sv * g - sv * sa * big_g)
+pub fn friction_columns(
+    p: &NonlinearParams,
+    form: GaussianForm,
+    sign: SignFunction,
+    v: f64,
+    a: f64,
+) -> (f64, f64) {
+    FrictionSample::new(form, sign, v, a).columns(p.ws, p.d, p.c, p.l, 1.0 / (p.ws * p.ws))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use scara_models::friction::{joint_friction, FrictionModel};
-    use scara_models::FrictionParams;
 
     struct Lcg(u64);
     impl Lcg {
@@ -199,46 +182,6 @@ mod tests {
     }
 
     #[test]
-    fn friction_columns_reproduce_the_model() {
-        let p = FrictionParams {
-            fc1: 0.3,
-            fs1: 0.45,
-            fv1: 0.05,
-            ws: 0.05,
-            d: 1.3,
-            c: 2.2,
-            l: 0.25,
-            ..FrictionParams::default()
-        };
-        let nl = NonlinearParams {
-            ws: p.ws,
-            d: p.d,
-            c: p.c,
-            l: p.l,
-        };
-        let mut rng = Lcg(5);
-        for sign in [SignFunction::Exact, SignFunction::default()] {
-            for k in 0..2000 {
-                // Many samples near reversals, where every term matters.
-                let scale = if k % 2 == 0 { 0.1 } else { 2.0 };
-                let v = rng.uniform(-scale, scale);
-                let a = if k % 7 == 0 {
-                    0.0
-                } else {
-                    rng.uniform(-5.0, 5.0)
-                };
-                let expected = joint_friction(FrictionModel::StribeckGaussian, &p, 0, sign, v, a);
-                let (pc, ps) = friction_columns(&nl, sign, v, a);
-                let got = p.fc1 * pc + p.fs1 * ps + p.fv1 * v;
-                assert!(
-                    (got - expected).abs() < 1e-14,
-                    "v {v} a {a}: {got} vs {expected}"
-                );
-            }
-        }
-    }
-
-    #[test]
     fn swapping_d_and_c_changes_no_torque() {
         let p = NonlinearParams {
             ws: 0.04,
@@ -251,9 +194,11 @@ mod tests {
         let mut rng = Lcg(9);
         for _ in 0..500 {
             let (v, a) = (rng.uniform(-0.3, 0.3), rng.uniform(-4.0, 4.0));
-            let x = friction_columns(&p, SignFunction::Exact, v, a);
-            let y = friction_columns(&q, SignFunction::Exact, v, a);
-            assert!((x.0 - y.0).abs() < 1e-15 && (x.1 - y.1).abs() < 1e-15);
+            for form in GaussianForm::ALL {
+                let x = friction_columns(&p, form, SignFunction::Exact, v, a);
+                let y = friction_columns(&q, form, SignFunction::Exact, v, a);
+                assert!((x.0 - y.0).abs() < 1e-15 && (x.1 - y.1).abs() < 1e-15);
+            }
         }
         assert!(!q.canonical().1);
     }

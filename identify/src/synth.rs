@@ -32,6 +32,7 @@ pub fn demo_truth() -> RobotParams {
             d: 1.35,
             c: 2.4,
             l: 0.25,
+            ..FrictionParams::default()
         },
         ..RobotParams::default()
     }

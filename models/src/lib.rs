@@ -39,7 +39,7 @@ pub use control::{
 };
 pub use dynamics::InertiaConstants;
 pub use error::ModelError;
-pub use friction::{FrictionModel, SignFunction};
+pub use friction::{FrictionModel, GaussianForm, SignFunction};
 pub use metrics::{TrackingMetrics, Window};
 pub use params::{FittedParams, FrictionParams, RobotParams};
 pub use plant::{state, MassUncertainty, Plant, State};

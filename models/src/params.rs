@@ -6,6 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ModelError;
+use crate::friction::GaussianForm;
 
 /// Geometry, masses and friction of the arm: everything the plant needs.
 ///
@@ -74,6 +75,9 @@ pub struct FrictionParams {
     pub c: f64,
     /// Share of Coulomb friction in the Gaussian amplitude (dimensionless).
     pub l: f64,
+    /// Form of the Gaussian reversal term: `"odd"` (the default, direction-symmetric) or
+    /// `"printed"` ((17) as printed); see [`GaussianForm`].
+    pub gaussian: GaussianForm,
 }
 
 impl Default for FrictionParams {
@@ -90,6 +94,7 @@ impl Default for FrictionParams {
             d: 1.16,
             c: 2.08,
             l: 0.18,
+            gaussian: GaussianForm::Odd,
         }
     }
 }
@@ -245,6 +250,9 @@ impl RobotParams {
                 *slot = v;
             }
         }
+        if let Some(form) = fitted.gaussian {
+            f.gaussian = form;
+        }
         p.validate()?;
         Ok(p)
     }
@@ -290,6 +298,10 @@ pub struct FittedParams {
     pub c: Option<f64>,
     /// Share of Coulomb friction in the Gaussian amplitude.
     pub l: Option<f64>,
+    /// Form of the Gaussian reversal term the values were fitted with (`"odd"` or
+    /// `"printed"`); it replaces the robot's, so the model runs with the form fitted.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gaussian: Option<GaussianForm>,
     /// Statistics of the fit, written by identification; not read by the model.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fit: Option<toml::Table>,
@@ -381,5 +393,20 @@ mod tests {
         assert_eq!(p.m2, 0.6);
         assert_eq!(p.friction.ws, 0.05);
         assert_eq!(p.m4, 3.0);
+        assert_eq!(p.friction.gaussian, GaussianForm::Odd);
+    }
+
+    #[test]
+    fn gaussian_form_is_read_by_name_from_both_files() {
+        let p =
+            RobotParams::from_toml_str("[friction]\ngaussian = \"printed\"\n", "r.toml").unwrap();
+        assert_eq!(p.friction.gaussian, GaussianForm::Printed);
+        let e = RobotParams::from_toml_str("[friction]\ngaussian = \"even\"\n", "r.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("even") && e.contains("line 2"), "{e}");
+        let f = FittedParams::from_toml_str("gaussian = \"odd\"\n", "f.toml").unwrap();
+        let q = p.with_fitted(&f).unwrap();
+        assert_eq!(q.friction.gaussian, GaussianForm::Odd);
     }
 }

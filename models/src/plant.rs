@@ -126,9 +126,16 @@ impl Plant {
                 "must be positive",
             ));
         }
-        if let SignFunction::Smooth { epsilon } = self.sign {
+        if let SignFunction::Smooth {
+            epsilon,
+            accel_epsilon,
+        } = self.sign
+        {
             if !(epsilon.is_finite() && epsilon > 0.0) {
                 return Err(bad("epsilon", epsilon, "must be positive"));
+            }
+            if !(accel_epsilon.is_finite() && accel_epsilon > 0.0) {
+                return Err(bad("accel_epsilon", accel_epsilon, "must be positive"));
             }
         }
         let u = &self.uncertainty;
@@ -210,8 +217,20 @@ impl Plant {
         x: &State,
         tau: &Vector2<f64>,
     ) -> Vector2<f64> {
+        self.acceleration_at(k, x, x[1].sin_cos(), tau)
+    }
+
+    /// [`Plant::acceleration_with`] with `(sin θ2, cos θ2)` of the state given: the
+    /// integrator carries them between the stages of a step.
+    #[inline]
+    pub fn acceleration_at(
+        &self,
+        k: &InertiaConstants,
+        x: &State,
+        (s2, c2): (f64, f64),
+        tau: &Vector2<f64>,
+    ) -> Vector2<f64> {
         let (dq, af) = (velocities(x), filtered_accelerations(x));
-        let (s2, c2) = x[1].sin_cos();
         // M and C of (5)–(13) written out, sharing sin θ2 and cos θ2.
         let (bc, h) = (k.b * c2, k.b * s2);
         let (m11, m12, m22) = (k.a + 2.0 * bc, k.delta + bc, k.delta);
@@ -232,7 +251,19 @@ impl Plant {
     /// [`Plant::derivative`] with the true arm's `M`, `C` constants at that time given.
     #[inline]
     pub fn derivative_with(&self, k: &InertiaConstants, x: &State, tau: &Vector2<f64>) -> State {
-        let ddq = self.acceleration_with(k, x, tau);
+        self.derivative_at(k, x, x[1].sin_cos(), tau)
+    }
+
+    /// [`Plant::derivative_with`] with `(sin θ2, cos θ2)` of the state given.
+    #[inline]
+    pub fn derivative_at(
+        &self,
+        k: &InertiaConstants,
+        x: &State,
+        trig: (f64, f64),
+        tau: &Vector2<f64>,
+    ) -> State {
+        let ddq = self.acceleration_at(k, x, trig, tau);
         let k = 1.0 / self.accel_filter_tau;
         State::from([
             x[2],

@@ -63,7 +63,8 @@ pub fn rk4_step(plant: &Plant, t: f64, x: &State, tau: &Vector2<f64>, h: f64) ->
 }
 
 /// An RK4 step given the arm's constants at its start, middle and end. The masses depend
-/// on time only, so each stage time's constants are computed once.
+/// on time only, so each stage time's constants are computed once; `sin θ2` and `cos θ2`
+/// are computed once per step and turned to each stage's angle ([`rotated`]).
 #[inline]
 fn rk4_stages(
     plant: &Plant,
@@ -72,11 +73,30 @@ fn rk4_stages(
     tau: &Vector2<f64>,
     h: f64,
 ) -> State {
-    let k1 = plant.derivative_with(at_start, x, tau);
-    let k2 = plant.derivative_with(mid, &(x + k1 * (0.5 * h)), tau);
-    let k3 = plant.derivative_with(mid, &(x + k2 * (0.5 * h)), tau);
-    let k4 = plant.derivative_with(end, &(x + k3 * h), tau);
+    let trig = x[1].sin_cos();
+    let stage =
+        |k: &InertiaConstants, y: &State| plant.derivative_at(k, y, rotated(trig, x[1], y[1]), tau);
+    let k1 = plant.derivative_at(at_start, x, trig, tau);
+    let k2 = stage(mid, &(x + k1 * (0.5 * h)));
+    let k3 = stage(mid, &(x + k2 * (0.5 * h)));
+    let k4 = stage(end, &(x + k3 * h));
     x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+}
+
+/// `(sin θ, cos θ)` given `(sin θ0, cos θ0)`: by the angle-addition formula with a series
+/// for the small angle `δ = θ − θ0` (within an RK4 step `|δ| ≤ h |θ̇|`; the series'
+/// first neglected terms, `δ⁷/5040` and `δ⁸/40320`, are below 2e-25 for `|δ| < 1e-3`),
+/// `sin_cos` itself otherwise. Three of the four `sin_cos` per step are saved.
+#[inline]
+fn rotated((s0, c0): (f64, f64), theta0: f64, theta: f64) -> (f64, f64) {
+    let d = theta - theta0;
+    if d.abs() >= 1e-3 {
+        return theta.sin_cos();
+    }
+    let d2 = d * d;
+    let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
+    let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+    (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
 }
 
 /// Integrate the plant from `t` over `n` RK4 steps of `h` with the torque held; returns
@@ -217,7 +237,8 @@ mod tests {
     use super::*;
     use crate::control::{ControlLaw, ControlLawKind, NominalModel};
     use crate::dynamics::kinetic_energy;
-    use crate::friction::FrictionModel;
+    use crate::friction::{FrictionModel, GaussianForm, SignFunction};
+    use crate::params::{FrictionParams, RobotParams};
     use crate::plant::{state, MassUncertainty};
     use crate::reference::{Sinusoid, Step};
 
@@ -304,6 +325,124 @@ mod tests {
         // least at second order (measured: about 11× per halving).
         assert!(d1 < 2e-6, "coarse vs fine {d1}");
         assert!(d2 < 0.25 * d1, "fine vs finer {d2}, coarse vs fine {d1}");
+    }
+
+    /// Angles every millisecond of the plant driven open loop by a constant torque from
+    /// rest at `q0`, with RK4 steps of `h`.
+    fn open_loop(plant: &Plant, q0: Vector2<f64>, tau: Vector2<f64>, h: f64) -> Vec<Vector2<f64>> {
+        let mut x = state(q0, Vector2::zeros());
+        let n = (1e-3 / h).round() as usize;
+        (0..2000)
+            .map(|k| {
+                x = integrate(plant, k as f64 * 1e-3, &x, &tau, h, n);
+                angles(&x)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_driven_or_held_joint_converges_at_the_default_step() {
+        // Driven hard: τ = [2, 0] N·m for 2 s (joint 2 is thrown about by the coupling and
+        // crosses zero velocity and acceleration); held: torques below Coulomb friction.
+        // Halving the default 1e-4 s step must move the angles by at most 1e-6 rad.
+        let plant = Plant::default();
+        let h = StepSettings::default().substep;
+        for (tau, q20) in [
+            ([2.0, 0.0], 0.0),
+            ([-2.0, 0.0], 0.7),
+            ([0.3, 0.0], 0.0),
+            ([0.2, -0.3], 0.0),
+            ([-0.25, 0.35], 1.2),
+        ] {
+            let (tau, q0) = (Vector2::from(tau), Vector2::new(0.0, q20));
+            let coarse = open_loop(&plant, q0, tau, h);
+            let fine = open_loop(&plant, q0, tau, 0.5 * h);
+            let worst = coarse
+                .iter()
+                .zip(&fine)
+                .map(|(a, b)| (a - b).amax())
+                .fold(0.0, f64::max);
+            assert!(
+                worst <= 1e-6,
+                "tau {tau:?}: halving moved q by {worst:e} rad"
+            );
+            if tau[0].abs() < 0.32 {
+                // Held: the smooth sign lets the joint creep, but only by millirads.
+                let moved = (coarse.last().unwrap() - q0).amax();
+                assert!(moved < 0.06, "tau {tau:?}: a held joint moved {moved} rad");
+            }
+        }
+    }
+
+    #[test]
+    fn a_mirrored_reference_gives_mirrored_angles() {
+        // The arm and the odd friction law are odd in (q, q̇, q̈, τ): PID on a trajectory
+        // and on its negation, from rest, must give mirror images to rounding.
+        let trajectory = |sign: f64| Sinusoid {
+            amplitude: Vector2::new(0.4, -0.3) * sign,
+            omega: Vector2::new(1.3, 2.1),
+            phase: Vector2::new(0.2, 1.0),
+            offset: Vector2::new(0.05, -0.1) * sign,
+        };
+        for sign in [SignFunction::Exact, SignFunction::default()] {
+            let plant = Plant {
+                sign,
+                ..Plant::default()
+            };
+            let run = |s: f64| {
+                let mut c = ControlLaw::paper(ControlLawKind::Pid, NominalModel::default());
+                let x0 = state(Vector2::zeros(), Vector2::zeros());
+                simulate(
+                    &plant,
+                    &mut c,
+                    &trajectory(s),
+                    StepSettings::default(),
+                    x0,
+                    4.0,
+                )
+                .unwrap()
+            };
+            let (up, down) = (run(1.0), run(-1.0));
+            let worst = up
+                .samples
+                .iter()
+                .zip(&down.samples)
+                .map(|(a, b)| (angles(&a.x) + angles(&b.x)).amax())
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-12, "{sign:?}: mirror error {worst:e} rad");
+        }
+        // The printed form breaks the symmetry.
+        let printed = Plant {
+            robot: RobotParams {
+                friction: FrictionParams {
+                    gaussian: GaussianForm::Printed,
+                    ..FrictionParams::default()
+                },
+                ..RobotParams::default()
+            },
+            ..Plant::default()
+        };
+        let run = |s: f64| {
+            let mut c = ControlLaw::paper(ControlLawKind::Pid, NominalModel::default());
+            let x0 = state(Vector2::zeros(), Vector2::zeros());
+            simulate(
+                &printed,
+                &mut c,
+                &trajectory(s),
+                StepSettings::default(),
+                x0,
+                4.0,
+            )
+            .unwrap()
+        };
+        let (up, down) = (run(1.0), run(-1.0));
+        let worst = up
+            .samples
+            .iter()
+            .zip(&down.samples)
+            .map(|(a, b)| (angles(&a.x) + angles(&b.x)).amax())
+            .fold(0.0, f64::max);
+        assert!(worst > 1e-4, "printed form mirror error {worst:e} rad");
     }
 
     #[test]

@@ -464,7 +464,12 @@ fn show_time(t: Option<f64>) -> String {
 fn sign_text(sign: SignFunction) -> String {
     match sign {
         SignFunction::Exact => "the exact sign".into(),
-        SignFunction::Smooth { epsilon } => format!("tanh(v/ε) with ε = {epsilon} rad/s"),
+        SignFunction::Smooth {
+            epsilon,
+            accel_epsilon,
+        } => format!(
+            "tanh(v/ε) with ε = {epsilon} rad/s, and sgn(a) in the Gaussian amplitude ramped              over |a| < {accel_epsilon} rad/s²"
+        ),
     }
 }
 

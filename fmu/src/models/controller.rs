@@ -9,11 +9,13 @@ use scara_models::{
 };
 use serde::{Deserialize, Serialize};
 
-use super::plant::{friction_from, friction_index, sign_from};
+use super::plant::{
+    friction_from, friction_index, gaussian_from, gaussian_index, sign_fields, sign_from,
+};
 use crate::model::FmuModel;
 use crate::variables::{
     choice, input, output, parameter, Causality, Unit, Variability, Variable, CONTROL_LAW,
-    FRICTION_MODEL, SIGN_FUNCTION,
+    FRICTION_MODEL, GAUSSIAN_FORM, SIGN_FUNCTION,
 };
 
 /// Parameters, inputs and state of the controller FMU.
@@ -36,6 +38,8 @@ pub struct ControllerFmu {
     pub sign_function: i32,
     /// ε of the smooth sign (rad/s).
     pub sign_epsilon: f64,
+    /// ε_a of the smooth acceleration sign (rad/s²).
+    pub sign_accel_epsilon: f64,
     /// `[q1, q2, dq1, dq2, qd1, qd2, dqd1, dqd2, ddqd1, ddqd2]`.
     pub inputs: [f64; 10],
     /// The running law, built from the parameters at initialization.
@@ -47,10 +51,7 @@ pub struct ControllerFmu {
 impl Default for ControllerFmu {
     fn default() -> Self {
         let nrc = RobustController::default();
-        let (sign_function, sign_epsilon) = match nrc.pd.model.sign {
-            scara_models::SignFunction::Exact => (1, 1e-3),
-            scara_models::SignFunction::Smooth { epsilon } => (2, epsilon),
-        };
+        let (sign_function, sign_epsilon, sign_accel_epsilon) = sign_fields(nrc.pd.model.sign);
         let mut c = Self {
             law_kind: 3,
             pid: Pid::default(),
@@ -60,6 +61,7 @@ impl Default for ControllerFmu {
             epsilon: nrc.epsilon,
             sign_function,
             sign_epsilon,
+            sign_accel_epsilon,
             inputs: [0.0; 10],
             law: ControlLaw::Nrc(nrc),
             tau: [0.0; 2],
@@ -72,7 +74,11 @@ impl Default for ControllerFmu {
 impl ControllerFmu {
     fn build_law(&self) -> ControlLaw {
         let mut pd = self.pd;
-        pd.model.sign = sign_from(self.sign_function, self.sign_epsilon);
+        pd.model.sign = sign_from(
+            self.sign_function,
+            self.sign_epsilon,
+            self.sign_accel_epsilon,
+        );
         match self.law_kind {
             1 => ControlLaw::Pid(Pid {
                 integral: Vector2::zeros(),
@@ -132,7 +138,7 @@ macro_rules! gain {
     };
 }
 
-static VARIABLES: [Variable<ControllerFmu>; 54] = [
+static VARIABLES: [Variable<ControllerFmu>; 56] = [
     signal!("q1", 0, Unit::Rad, "Measured joint 1 angle"),
     signal!("q2", 1, Unit::Rad, "Measured joint 2 angle"),
     signal!("dq1", 2, Unit::RadPerS, "Measured joint 1 velocity"),
@@ -147,8 +153,10 @@ static VARIABLES: [Variable<ControllerFmu>; 54] = [
     output("tau2", Causality::Output, Unit::Nm, Variability::Discrete, "Commanded joint 2 torque for the current inputs", |m| m.tau[1]),
     choice("control_law", &CONTROL_LAW, "Control law (PID, MPD or NRC)", |m| m.law_kind, |m, v| m.law_kind = v),
     choice("compensation", &FRICTION_MODEL, "Friction law compensated in the nominal model (MPD, NRC)", |m| friction_index(m.pd.model.compensation), |m, v| m.pd.model.compensation = friction_from(v)),
-    choice("sign_function", &SIGN_FUNCTION, "Sign function of the compensated friction (smooth: tanh(v/sign_epsilon))", |m| m.sign_function, |m, v| m.sign_function = v),
+    choice("gaussian", &GAUSSIAN_FORM, "Form of the Gaussian reversal term in the compensated friction", |m| gaussian_index(m.pd.model.robot.friction.gaussian), |m, v| m.pd.model.robot.friction.gaussian = gaussian_from(v)),
+    choice("sign_function", &SIGN_FUNCTION, "Sign function of the compensated friction (smooth: tanh(v/sign_epsilon), sgn(a) ramped over sign_accel_epsilon)", |m| m.sign_function, |m, v| m.sign_function = v),
     parameter("sign_epsilon", Unit::RadPerS, "Velocity scale of the smooth sign function", |m| m.sign_epsilon, |m, v| m.sign_epsilon = v),
+    parameter("sign_accel_epsilon", Unit::RadPerS2, "Half-width of the smooth acceleration sign's ramp in the Gaussian amplitude", |m| m.sign_accel_epsilon, |m, v| m.sign_accel_epsilon = v),
     gain!("Kp1", pid.kp[0], Unit::NmPerRad, "PID proportional gain, joint 1"),
     gain!("Kp2", pid.kp[1], Unit::NmPerRad, "PID proportional gain, joint 2"),
     gain!("Ki1", pid.ki[0], Unit::NmPerRadS, "PID integral gain, joint 1"),
@@ -204,11 +212,15 @@ impl FmuModel for ControllerFmu {
     }
 
     fn validate(&self) -> Result<(), String> {
-        if self.sign_function == 2 && !(self.sign_epsilon.is_finite() && self.sign_epsilon > 0.0) {
-            return Err(format!(
-                "sign_epsilon = {}: must be positive",
-                self.sign_epsilon
-            ));
+        if self.sign_function == 2 {
+            for (name, value) in [
+                ("sign_epsilon", self.sign_epsilon),
+                ("sign_accel_epsilon", self.sign_accel_epsilon),
+            ] {
+                if !(value.is_finite() && value > 0.0) {
+                    return Err(format!("{name} = {value}: must be positive"));
+                }
+            }
         }
         self.build_law().validate().map_err(|e| e.to_string())
     }

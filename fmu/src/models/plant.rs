@@ -4,13 +4,13 @@
 use nalgebra::Vector2;
 use scara_models::plant::{state, State};
 use scara_models::sim::{integrate, rk4_step};
-use scara_models::{FrictionModel, Plant, SignFunction};
+use scara_models::{FrictionModel, GaussianForm, Plant, SignFunction};
 use serde::{Deserialize, Serialize};
 
 use crate::model::FmuModel;
 use crate::variables::{
     choice, input, output, parameter, Causality, Unit, Variability, Variable, FRICTION_MODEL,
-    SIGN_FUNCTION,
+    GAUSSIAN_FORM, SIGN_FUNCTION,
 };
 
 /// Parameters, inputs and states of the plant FMU.
@@ -22,6 +22,8 @@ pub struct PlantFmu {
     pub sign_function: i32,
     /// ε of the smooth sign (rad/s).
     pub sign_epsilon: f64,
+    /// ε_a of the smooth acceleration sign (rad/s²).
+    pub sign_accel_epsilon: f64,
     /// Initial `[q1, q2, dq1, dq2]` (rad, rad/s).
     pub x_start: [f64; 4],
     /// RK4 step inside a communication step (s).
@@ -32,12 +34,45 @@ pub struct PlantFmu {
     pub x: State,
 }
 
-pub(crate) fn sign_from(kind: i32, epsilon: f64) -> SignFunction {
+pub(crate) fn sign_from(kind: i32, epsilon: f64, accel_epsilon: f64) -> SignFunction {
     if kind == 1 {
         SignFunction::Exact
     } else {
-        SignFunction::Smooth { epsilon }
+        SignFunction::Smooth {
+            epsilon,
+            accel_epsilon,
+        }
     }
+}
+
+/// `(sign_function, sign_epsilon, sign_accel_epsilon)` of a sign function; the exact one
+/// keeps the default scales for a later switch to smooth.
+pub(crate) fn sign_fields(sign: SignFunction) -> (i32, f64, f64) {
+    match sign {
+        SignFunction::Exact => match SignFunction::default() {
+            SignFunction::Smooth {
+                epsilon,
+                accel_epsilon,
+            } => (1, epsilon, accel_epsilon),
+            SignFunction::Exact => (1, 1e-3, scara_models::friction::DEFAULT_ACCEL_EPSILON),
+        },
+        SignFunction::Smooth {
+            epsilon,
+            accel_epsilon,
+        } => (2, epsilon, accel_epsilon),
+    }
+}
+
+pub(crate) fn gaussian_index(form: GaussianForm) -> i32 {
+    GaussianForm::ALL
+        .iter()
+        .position(|f| *f == form)
+        .unwrap_or(0) as i32
+        + 1
+}
+
+pub(crate) fn gaussian_from(index: i32) -> GaussianForm {
+    GaussianForm::ALL[(index.clamp(1, 2) - 1) as usize]
 }
 
 pub(crate) fn friction_index(m: FrictionModel) -> i32 {
@@ -51,14 +86,12 @@ pub(crate) fn friction_from(index: i32) -> FrictionModel {
 impl Default for PlantFmu {
     fn default() -> Self {
         let plant = Plant::default();
-        let (sign_function, sign_epsilon) = match plant.sign {
-            SignFunction::Exact => (1, 1e-3),
-            SignFunction::Smooth { epsilon } => (2, epsilon),
-        };
+        let (sign_function, sign_epsilon, sign_accel_epsilon) = sign_fields(plant.sign);
         Self {
             plant,
             sign_function,
             sign_epsilon,
+            sign_accel_epsilon,
             x_start: [0.0; 4],
             internal_step: 1e-4,
             tau: [0.0; 2],
@@ -91,7 +124,7 @@ macro_rules! friction {
     };
 }
 
-static VARIABLES: [Variable<PlantFmu>; 43] = [
+static VARIABLES: [Variable<PlantFmu>; 45] = [
     input("tau1", Unit::Nm, Variability::Continuous, "Joint 1 torque, held over the step", |m| m.tau[0], |m, v| m.tau[0] = v),
     input("tau2", Unit::Nm, Variability::Continuous, "Joint 2 torque, held over the step", |m| m.tau[1], |m, v| m.tau[1] = v),
     output("q1", Causality::Output, Unit::Rad, Variability::Continuous, "Joint 1 angle", |m| m.x[0]),
@@ -123,8 +156,10 @@ static VARIABLES: [Variable<PlantFmu>; 43] = [
     friction!("c", c, Unit::One, "Gaussian-width coefficient of the velocity sign, (17)"),
     friction!("l", l, Unit::One, "Share of Coulomb friction in the Gaussian amplitude, (17)"),
     choice("friction_model", &FRICTION_MODEL, "Friction law acting on the joints", |m| friction_index(m.plant.friction), |m, v| m.plant.friction = friction_from(v)),
-    choice("sign_function", &SIGN_FUNCTION, "Sign function of the friction law (smooth: tanh(v/sign_epsilon))", |m| m.sign_function, |m, v| m.sign_function = v),
+    choice("gaussian", &GAUSSIAN_FORM, "Form of the Gaussian reversal term of the full friction law", |m| gaussian_index(m.plant.robot.friction.gaussian), |m, v| m.plant.robot.friction.gaussian = gaussian_from(v)),
+    choice("sign_function", &SIGN_FUNCTION, "Sign function of the friction law (smooth: tanh(v/sign_epsilon), sgn(a) ramped over sign_accel_epsilon)", |m| m.sign_function, |m, v| m.sign_function = v),
     parameter("sign_epsilon", Unit::RadPerS, "Velocity scale of the smooth sign function", |m| m.sign_epsilon, |m, v| m.sign_epsilon = v),
+    parameter("sign_accel_epsilon", Unit::RadPerS2, "Half-width of the smooth acceleration sign's ramp in the Gaussian amplitude", |m| m.sign_accel_epsilon, |m, v| m.sign_accel_epsilon = v),
     parameter("dm1", Unit::Kg, "Amplitude of the mass uncertainty of link 1, dm1 sin(dm_omega t)", |m| m.plant.uncertainty.dm1, |m, v| m.plant.uncertainty.dm1 = v),
     parameter("dm2", Unit::Kg, "Amplitude of the mass uncertainty of link 2, dm2 sin(dm_omega t)", |m| m.plant.uncertainty.dm2, |m, v| m.plant.uncertainty.dm2 = v),
     parameter("dm4", Unit::Kg, "Amplitude of the mass uncertainty of the end components, dm4 sin(dm_omega t)", |m| m.plant.uncertainty.dm4, |m, v| m.plant.uncertainty.dm4 = v),
@@ -153,7 +188,11 @@ impl FmuModel for PlantFmu {
 
     fn validate(&self) -> Result<(), String> {
         let mut plant = self.plant;
-        plant.sign = sign_from(self.sign_function, self.sign_epsilon);
+        plant.sign = sign_from(
+            self.sign_function,
+            self.sign_epsilon,
+            self.sign_accel_epsilon,
+        );
         plant.validate().map_err(|e| e.to_string())?;
         if !(self.internal_step.is_finite() && self.internal_step > 0.0) {
             return Err(format!(
@@ -165,7 +204,11 @@ impl FmuModel for PlantFmu {
     }
 
     fn start(&mut self, _start_time: f64) {
-        self.plant.sign = sign_from(self.sign_function, self.sign_epsilon);
+        self.plant.sign = sign_from(
+            self.sign_function,
+            self.sign_epsilon,
+            self.sign_accel_epsilon,
+        );
         let [q1, q2, dq1, dq2] = self.x_start;
         self.x = state(Vector2::new(q1, q2), Vector2::new(dq1, dq2));
     }
