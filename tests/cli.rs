@@ -212,6 +212,58 @@ fn fitted_params_change_the_run_and_bad_keys_are_rejected() {
 }
 
 #[test]
+fn the_gaussian_form_is_chosen_by_name() {
+    let dir = scratch("gaussian");
+    let run = |form: &str| {
+        let path = dir.join(format!("{form}.csv"));
+        let o = scara(&[
+            "simulate",
+            "--controller",
+            "pid",
+            // Past the first reversal (t = π/2), where the forms part ways.
+            "--duration",
+            "3",
+            "--gaussian",
+            form,
+            "--out",
+            path.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        read_csv(&path).1
+    };
+    let (odd, printed) = (run("odd"), run("printed"));
+    let differ = odd
+        .iter()
+        .zip(&printed)
+        .any(|(a, b)| (a[1] - b[1]).abs() > 1e-6);
+    assert!(differ, "the two forms give the same run");
+    let o = scara(&["simulate", "--gaussian", "even", "--duration", "1"]);
+    assert_one_line_error(&o, "--gaussian");
+    assert_eq!(o.status.code(), Some(2));
+    // A robot file names it too, and the FMU packager carries it as the start value.
+    let robot = dir.join("robot.toml");
+    fs::write(&robot, "[friction]\ngaussian = \"printed\"\n").unwrap();
+    let out = dir.join("fmu");
+    let o = scara(&[
+        "fmu",
+        "--out",
+        out.to_str().unwrap(),
+        "--robot",
+        robot.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let archive = fs::read(out.join("ScaraPlant.fmu")).unwrap();
+    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(archive)).unwrap();
+    let mut text = String::new();
+    std::io::Read::read_to_string(
+        &mut zip.by_name("resources/start_values.toml").unwrap(),
+        &mut text,
+    )
+    .unwrap();
+    assert!(text.contains("gaussian = 2"), "{text}");
+}
+
+#[test]
 fn trajectory_file_is_replayed() {
     let dir = scratch("replay");
     let traj = dir.join("traj.csv");
@@ -314,6 +366,10 @@ fn demo_identifies_packages_and_runs_the_fmus() {
         .parse()
         .unwrap();
     assert!((m4 - 3.35).abs() < 0.05 * 3.35, "m4 = {m4}, truth 3.35");
+    assert!(
+        fitted.contains("gaussian = \"odd\""),
+        "the fitted file names the form it fitted: {fitted}"
+    );
 
     // The loop through the FMUs reproduces the in-process loop.
     let report = fs::read_to_string(dir.join("report.md")).unwrap();

@@ -34,7 +34,14 @@ NAMES = ["m1", "m2", "m4", "fc1", "fc2", "fs1", "fs2", "fv1", "fv2", "ws", "d", 
 NOMINAL = dict(m1=0.5, m2=0.5, m4=3.0, fc1=0.32, fc2=0.44, fs1=0.4, fs2=0.6, fv1=0.04,
                fv2=0.03, ws=0.04, d=1.16, c=2.08, l=0.18)
 POSITION_CUTOFF, TORQUE_CUTOFF, ORDER = 25.0, 8.0, 4
-ACCEL_TAU, SIGN_EPS = 5e-3, 1e-3
+ACCEL_TAU, SIGN_EPS, ACCEL_EPS = 5e-3, 1e-3, 0.5
+
+
+def ramp_sign(x):
+    """sgn(x) beyond |x| = 1, the odd C3 septic of the model crate's ramp inside."""
+    x2 = x * x
+    inside = x * (35.0 + x2 * (-35.0 + x2 * (21.0 - 5.0 * x2))) / 16.0
+    return np.where(np.abs(x) >= 1.0, np.sign(x), inside)
 
 
 def lowpass(cutoff, rate):
@@ -46,7 +53,8 @@ def lowpass(cutoff, rate):
 class Problem:
     """The log, preprocessed once; residuals of the parallel-filtered inverse dynamics."""
 
-    def __init__(self, csv, geometry):
+    def __init__(self, csv, geometry, gaussian):
+        self.gaussian = gaussian
         data = np.genfromtxt(csv, delimiter=",", names=True)
         t = data["time"]
         self.dt = (t[-1] - t[0]) / (len(t) - 1)
@@ -87,12 +95,16 @@ class Problem:
         fc, fs, fv = np.array([[fc1], [fc2]]), np.array([[fs1], [fs2]]), np.array([[fv1], [fv2]])
         v, af = self.v, self.af
         sv = np.tanh(v / SIGN_EPS)
-        sa, svx = np.sign(af), np.sign(v)
+        sa = ramp_sign(af / ACCEL_EPS)
         stribeck = (fc + (fs - fc) * np.exp(-(v / ws) ** 2)) * sv + fv * v
-        vi = af * ws * (d * sa + c * svx)
+        # The width reads the exact signs: v_i = a ws (d sgn a + c sgn v).
+        vi = af * ws * (d * np.sign(af) + c * np.sign(v))
         with np.errstate(divide="ignore", invalid="ignore"):
             gauss = np.where(vi != 0.0, np.exp(-np.square(np.divide(v, vi, where=vi != 0.0, out=np.ones_like(v)))), 0.0)
-        friction = stribeck - (sv * sa * fs + fc * l) * gauss
+        amplitude = sv * sa * fs + fc * l
+        if self.gaussian == "odd":
+            amplitude = sv * amplitude
+        friction = stribeck - amplitude * gauss
         return self.ftau(rigid + friction)[:, self.keep]
 
     def residual(self, x):
@@ -129,29 +141,34 @@ def main():
     parser.add_argument("--scara", default="target/release/scara", help="the scara binary")
     parser.add_argument("--duration", type=float, default=20.0)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--gaussian", choices=["odd", "printed"], default="odd",
+                        help="form of the Gaussian reversal term, of the truth and of both fits")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         subprocess.run([args.scara, "synth", "--out", str(tmp), "--duration", str(args.duration),
-                        "--seed", str(args.seed)], check=True, stdout=subprocess.DEVNULL)
+                        "--seed", str(args.seed), "--gaussian", args.gaussian], check=True,
+                       stdout=subprocess.DEVNULL)
         truth_file = tomllib.loads((tmp / "truth.toml").read_text())
         truth = {**{k: truth_file[k] for k in ("m1", "m2", "m4")}, **truth_file["friction"]}
         log = tmp / "train.csv"
 
         start = time.perf_counter()
-        subprocess.run([args.scara, "identify", str(log), "--out", str(tmp / "fitted.toml")],
+        subprocess.run([args.scara, "identify", str(log), "--gaussian", args.gaussian,
+                        "--out", str(tmp / "fitted.toml")],
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         rust_seconds = time.perf_counter() - start
         rust = tomllib.loads((tmp / "fitted.toml").read_text())
 
         start = time.perf_counter()
-        subprocess.run([args.scara, "identify", str(log), "--refine", "--out", str(tmp / "refined.toml")],
+        subprocess.run([args.scara, "identify", str(log), "--refine", "--gaussian", args.gaussian,
+                        "--out", str(tmp / "refined.toml")],
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         refine_seconds = time.perf_counter() - start
         refined = tomllib.loads((tmp / "refined.toml").read_text())
 
         start = time.perf_counter()
-        problem = Problem(log, truth_file)
+        problem = Problem(log, truth_file, args.gaussian)
         fitted, nfev, status = scipy_fit(problem)
         scipy_seconds = time.perf_counter() - start
         residuals = problem.measured.size

@@ -34,7 +34,8 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
                 "separable least squares on parallel-filtered inverse dynamics, refined by \
                  output error (closed-loop simulation against logged positions and low-passed \
                  torques); 95 % intervals from the output error's Jacobian (batch-means sandwich \
-                 covariance); on synthetic logs these intervals are too narrow by about 2-3x"
+                 covariance); on synthetic logs these intervals are too narrow: they contain the truth \
+                 for only 4 to 6 of 13 parameters"
                     .into(),
             ),
         );

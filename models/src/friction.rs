@@ -107,8 +107,9 @@ impl GaussianForm {
 ///   `v = 0` the term switches between `±fs` where the filtered acceleration crosses zero,
 ///   and it lowers the friction as the acceleration grows, so with the exact sign a joint
 ///   at rest flips within one step (the plant then converges at first order: halving a
-///   1e-4 s step moved an open-loop run by 1e-5 rad). Reversals with `|a| ≥ 0.5` rad/s²
-///   (the paper's sinusoid reverses at `π/6`) see the exact term.
+///   1e-4 s step moved a joint held below `fc` by 2e-5 rad, against 2e-11 rad with the
+///   ramp; `models/examples/convergence.rs`). Reversals with `|a| ≥ 0.5` rad/s² (the
+///   paper's sinusoid reverses at `π/6`) see the exact term.
 ///
 /// The signs inside the Gaussian width `v_i` stay exact: `v_i` enters squared, and the
 /// term is continuous there (`exp(0) = 1` on both sides of `v = 0`, `→ 0` on both sides of

@@ -15,11 +15,14 @@ pub struct Window {
 }
 
 impl Window {
+    /// Whether time `t` (s) lies in the window, both ends included.
+    pub fn contains(&self, t: f64) -> bool {
+        t >= self.start && t <= self.end
+    }
+
     /// Indices of the samples of `t` inside the window; an error if there are none.
     fn select(&self, t: &[f64]) -> Result<Vec<usize>, ModelError> {
-        let idx: Vec<usize> = (0..t.len())
-            .filter(|&k| t[k] >= self.start && t[k] <= self.end)
-            .collect();
+        let idx: Vec<usize> = (0..t.len()).filter(|&k| self.contains(t[k])).collect();
         if idx.is_empty() {
             return Err(ModelError::setting(
                 "window",

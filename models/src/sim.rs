@@ -322,7 +322,7 @@ mod tests {
         let d1 = diff(&coarse, &fine);
         let d2 = diff(&fine, &finer);
         // The differences are small against the tracking error (~1e-3 rad) and shrink at
-        // least at second order (measured: about 11× per halving).
+        // least at second order (measured: 3.0e-7 and 4.5e-8 rad, about 7× per halving).
         assert!(d1 < 2e-6, "coarse vs fine {d1}");
         assert!(d2 < 0.25 * d1, "fine vs finer {d2}, coarse vs fine {d1}");
     }

@@ -179,6 +179,41 @@ def test_simulate_fmu_runs_the_reference_and_controller(fmu_dir):
     assert res["tau2"][0] == 0.0
 
 
+def drive_plant(slave, tau1, seconds=2.0, step=STEP, internal_step=1e-4, gaussian=None):
+    """The plant FMU from rest under a constant torque [tau1, 0] N.m: angles per step."""
+    plant = slave("ScaraPlant")
+    plant.fmu.setupExperiment(startTime=0.0)
+    plant.fmu.enterInitializationMode()
+    plant.set("internal_step", internal_step)
+    if gaussian is not None:
+        plant.fmu.setInteger([plant.vr["gaussian"]], [gaussian])
+    plant.fmu.exitInitializationMode()
+    plant.set_many(["tau1", "tau2"], [tau1, 0.0])
+    n = round(seconds / step)
+    q = []
+    for k in range(n):
+        plant.fmu.doStep(k * step, step)
+        q.append(plant.get("q1", "q2"))
+    return np.array(q)
+
+
+def test_the_plant_is_direction_symmetric_and_converged_when_driven_open_loop(slave):
+    # The odd Gaussian form (default): tau1 = +2 and -2 N.m give mirror images exactly.
+    up, down = drive_plant(slave, 2.0), drive_plant(slave, -2.0)
+    assert np.max(np.abs(up + down)) == 0.0
+    # Halving internal_step from its default moves the angles by at most 1e-6 rad
+    # (measured: 8.4e-8 rad), and a communication step that is not a multiple of it
+    # (0.7 ms: seven whole steps) agrees with a fine run as closely (measured: 7.6e-8 rad).
+    fine = drive_plant(slave, 2.0, internal_step=5e-5)
+    assert np.max(np.abs(up - fine)) <= 1e-6
+    odd_step = drive_plant(slave, 2.0, seconds=2.1, step=7e-4)
+    fine_odd = drive_plant(slave, 2.0, seconds=2.1, step=7e-4, internal_step=2.5e-5)
+    assert np.max(np.abs(odd_step - fine_odd)) <= 1e-6
+    # The printed form of (17), by name: not direction-symmetric (measured: 0.79 rad).
+    p_up, p_down = drive_plant(slave, 2.0, gaussian=2), drive_plant(slave, -2.0, gaussian=2)
+    assert np.max(np.abs(p_up + p_down)) > 1e-2
+
+
 def test_closed_loop_through_fmu2slave_matches_the_inprocess_simulation(slave, inprocess_csv):
     expected = load_inprocess(inprocess_csv)
     x0 = [expected[c][0] for c in PLANT_OUT]

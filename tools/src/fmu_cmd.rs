@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use crate::scenario::load_robot;
+use scara_models::GaussianForm;
+
+use crate::scenario::{gaussian_form, load_robot};
 
 /// Write ScaraPlant.fmu, ScaraController.fmu, ScaraReference.fmu and ScaraClosedLoop.ssp.
 #[derive(Debug, clap::Args)]
@@ -20,12 +22,16 @@ pub struct FmuArgs {
     /// Robot description (TOML) to start from instead of the paper's Table 1.
     #[arg(long, value_name = "FILE")]
     pub robot: Option<PathBuf>,
+    /// Form of the Gaussian reversal term (start value of the plant's and the
+    /// controller's `gaussian`), in place of the robot's.
+    #[arg(long, value_parser = gaussian_form())]
+    pub gaussian: Option<GaussianForm>,
 }
 
 /// Package the FMUs. The shared libraries are the `lib<modelIdentifier>.so` files that
 /// `cargo build --release --workspace` puts beside the `scara` executable.
 pub fn run(args: &FmuArgs) -> Result<()> {
-    let robot = load_robot(args.robot.as_deref(), args.params.as_deref())?;
+    let robot = load_robot(args.robot.as_deref(), args.params.as_deref(), args.gaussian)?;
     let exe = std::env::current_exe().context("cannot locate the scara executable")?;
     let lib_dir = exe
         .parent()

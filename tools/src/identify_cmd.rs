@@ -13,10 +13,11 @@ use scara_identify::{
     ColumnMap, CurrentScaling, ExciteSettings, ExperimentLog, FitReport, FitSettings, FitStatus,
     LogOptions, RefineSettings, SynthSettings, TorqueComparison, PARAM_NAMES,
 };
-use scara_models::{ControlLaw, Pid, RobotParams};
+use scara_models::{ControlLaw, GaussianForm, Pid, RobotParams};
 
 use crate::output::write_bytes;
 use crate::plot::{panels, Panel, Series};
+use crate::scenario::{gaussian_form, load_robot};
 
 /// Fit friction and nominal masses from experiment logs.
 #[derive(Debug, clap::Args)]
@@ -30,6 +31,10 @@ pub struct IdentifyArgs {
     /// Robot file with the CAD geometry and inertias (default: the paper's Table 1).
     #[arg(long, value_name = "robot.toml")]
     pub robot: Option<PathBuf>,
+    /// Form of the Gaussian reversal term to fit, in place of the robot file's (default
+    /// odd; printed: (17) as printed). The fitted file records it.
+    #[arg(long, value_parser = gaussian_form())]
+    pub gaussian: Option<GaussianForm>,
     /// Where to write the fitted parameters (the `--params` format).
     #[arg(long, value_name = "fitted.toml")]
     pub out: PathBuf,
@@ -105,6 +110,9 @@ pub struct SynthArgs {
     /// The true robot (default: a built-in robot 10–30 % away from the paper's).
     #[arg(long, value_name = "truth.toml")]
     pub truth: Option<PathBuf>,
+    /// Form of the true robot's Gaussian reversal term, in place of its file's.
+    #[arg(long, value_parser = gaussian_form())]
+    pub gaussian: Option<GaussianForm>,
     /// Standard deviation of the torque noise (N·m).
     #[arg(long, value_name = "SIGMA", default_value_t = 0.005)]
     pub torque_noise: f64,
@@ -145,13 +153,6 @@ pub struct ExciteArgs {
     pub rate: f64,
 }
 
-fn robot_of(path: &Option<PathBuf>) -> Result<RobotParams> {
-    Ok(match path {
-        Some(p) => RobotParams::from_toml_file(p)?,
-        None => RobotParams::default(),
-    })
-}
-
 fn pair(v: &Option<Vec<f64>>, name: &str) -> Result<[f64; 2]> {
     match v.as_deref() {
         Some([a, b]) => Ok([*a, *b]),
@@ -172,7 +173,7 @@ fn spinner(message: &str) -> ProgressBar {
 
 /// `scara identify`.
 pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
-    let robot = robot_of(&args.robot)?;
+    let robot = load_robot(args.robot.as_deref(), None, args.gaussian)?;
     let options = LogOptions {
         degrees: args.degrees,
         columns: match &args.columns {
@@ -414,10 +415,11 @@ fn report_markdown(
             s += "- The refined standard errors come from the output error's Jacobian with an \
                   overlapping-batch-means sandwich covariance (2 s windows: output errors under \
                   a closed loop stay correlated for seconds). The simulated controller sees the \
-                  encoder error taken from the log (logged angle minus its 150 Hz low-pass). On \
-                  synthetic logs the truth lies inside 10 to 11 of the 13 intervals; the masses \
-                  m1, m2, m4 can be off by about 2.5 standard errors (the part of the encoder \
-                  error a low-pass cannot separate from the motion is not simulated).\n";
+                  encoder error taken from the log (logged angle minus its 150 Hz low-pass). These \
+                  intervals are too narrow: on `scara synth` logs the truth lies inside only 4 \
+                  to 6 of the 13 (seeds 11, 3, 5), with ωs, d, c, l biased by 2–3 % (the part of \
+                  the encoder error a low-pass cannot separate from the motion is not \
+                  simulated). Treat them as a lower bound on the uncertainty.\n";
             if r.status != FitStatus::Converged {
                 s += "- The search stopped at its iteration limit: the closed loop's output is \
                       rough in the parameters near velocity reversals, and the last steps were \
@@ -456,10 +458,13 @@ fn report_markdown(
 
 /// `scara synth`.
 pub fn run_synth(args: &SynthArgs) -> Result<()> {
-    let truth = match &args.truth {
+    let mut truth = match &args.truth {
         Some(p) => RobotParams::from_toml_file(p)?,
         None => demo_truth(),
     };
+    if let Some(form) = args.gaussian {
+        truth.friction.gaussian = form;
+    }
     let settings = SynthSettings {
         duration: args.duration,
         seed: args.seed,
@@ -498,7 +503,7 @@ pub fn run_synth(args: &SynthArgs) -> Result<()> {
 
 /// `scara excite`.
 pub fn run_excite(args: &ExciteArgs) -> Result<()> {
-    let robot = robot_of(&args.robot)?;
+    let robot = load_robot(args.robot.as_deref(), None, None)?;
     let settings = ExciteSettings {
         harmonics: args.harmonics,
         base_freq: args.base_freq,

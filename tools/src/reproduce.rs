@@ -7,12 +7,15 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
+use nalgebra::Vector2;
 use rayon::prelude::*;
 use scara_models::certificate::{self, Certificate};
+use scara_models::sim::integrate;
 use scara_models::sim::Sample;
 use scara_models::{
-    ControlLaw, ControlLawKind, FrictionModel, ReferenceSignal, RobotParams, SignFunction,
-    Sinusoid, Step, Trajectory, Window,
+    state, ControlLaw, ControlLawKind, FrictionModel, FrictionParams, GaussianForm,
+    ReferenceSignal, RobotParams, SignFunction, Sinusoid, Step, StepSettings, TrackingMetrics,
+    Trajectory, Window,
 };
 
 use crate::output::write_bytes;
@@ -88,6 +91,11 @@ enum Study {
         payload_index: usize,
     },
     Compensation {
+        index: usize,
+    },
+    /// Table 3 with the other form of the Gaussian reversal term, in the plant and in the
+    /// compensation: the printed form beside the default odd one.
+    CompensationOtherForm {
         index: usize,
     },
 }
@@ -170,7 +178,110 @@ fn cases(robot: RobotParams) -> Vec<Case> {
             ),
         });
     }
+    let other = RobotParams {
+        friction: FrictionParams {
+            gaussian: other_form(robot.friction.gaussian),
+            ..robot.friction
+        },
+        ..robot
+    };
+    for (index, &compensation) in COMPENSATIONS.iter().enumerate() {
+        cases.push(Case {
+            study: Study::CompensationOtherForm { index },
+            kind: ControlLawKind::Nrc,
+            scenario: Scenario::paper(
+                ControlLawKind::Nrc,
+                ReferenceSignal::Sinusoid(Sinusoid::default()),
+                compensation,
+                0.0,
+                other,
+                SINE_DURATION,
+            ),
+        });
+    }
     cases
+}
+
+/// What the form of the Gaussian term does to the plant on its own: computed for both forms
+/// before the report is written.
+struct FormCheck {
+    form: GaussianForm,
+    /// Largest |θ(t) + θ_mirror(t)| of PID on the sinusoid and on its negation, from rest
+    /// (rad): 0 for a direction-symmetric plant.
+    mirror: f64,
+    /// Largest change of the angles when the RK4 step is halved from the default, for the
+    /// arm driven open loop by τ = [2, 0] N·m from rest for 2 s (rad).
+    halving: f64,
+}
+
+fn form_check(robot: RobotParams, form: GaussianForm) -> Result<FormCheck> {
+    let robot = RobotParams {
+        friction: FrictionParams {
+            gaussian: form,
+            ..robot.friction
+        },
+        ..robot
+    };
+    let sine = |sign: f64| {
+        let mut s = Scenario::paper(
+            ControlLawKind::Pid,
+            ReferenceSignal::Sinusoid(Sinusoid {
+                amplitude: Sinusoid::default().amplitude * sign,
+                ..Sinusoid::default()
+            }),
+            FrictionModel::StribeckGaussian,
+            0.0,
+            robot,
+            SINE_DURATION,
+        );
+        s.x0 = state(Vector2::zeros(), Vector2::zeros());
+        s.run()
+    };
+    let (up, down) = (sine(1.0)?, sine(-1.0)?);
+    let mirror = up
+        .samples
+        .iter()
+        .zip(&down.samples)
+        .map(|(a, b)| (a.x.fixed_rows::<2>(0) + b.x.fixed_rows::<2>(0)).amax())
+        .fold(0.0, f64::max);
+    let plant = Scenario::paper(
+        ControlLawKind::Pid,
+        ReferenceSignal::Step(Step::default()),
+        FrictionModel::StribeckGaussian,
+        0.0,
+        robot,
+        2.0,
+    )
+    .plant;
+    let h = StepSettings::default().substep;
+    let open_loop = |h: f64| {
+        let n = (1e-3 / h).round() as usize;
+        let mut x = state(Vector2::zeros(), Vector2::zeros());
+        (0..2000)
+            .map(|k| {
+                x = integrate(&plant, k as f64 * 1e-3, &x, &Vector2::new(2.0, 0.0), h, n);
+                x
+            })
+            .collect::<Vec<_>>()
+    };
+    let halving = open_loop(h)
+        .iter()
+        .zip(&open_loop(0.5 * h))
+        .map(|(a, b)| (a.fixed_rows::<2>(0) - b.fixed_rows::<2>(0)).amax())
+        .fold(0.0, f64::max);
+    Ok(FormCheck {
+        form,
+        mirror,
+        halving,
+    })
+}
+
+/// The form of the Gaussian term that the study shows beside the robot's.
+fn other_form(form: GaussianForm) -> GaussianForm {
+    match form {
+        GaussianForm::Odd => GaussianForm::Printed,
+        GaussianForm::Printed => GaussianForm::Odd,
+    }
 }
 
 fn execute(case: Case) -> Result<Outcome> {
@@ -197,6 +308,8 @@ fn execute(case: Case) -> Result<Outcome> {
 /// All outcomes of the study, looked up by what they are.
 struct Results {
     outcomes: Vec<Outcome>,
+    /// The robot's form of the Gaussian term, then the other.
+    forms: [FormCheck; 2],
 }
 
 impl Results {
@@ -223,7 +336,7 @@ impl Results {
 
 /// Run `scara reproduce`.
 pub fn run(args: &ReproduceArgs) -> Result<()> {
-    let robot = load_robot(args.robot.as_deref(), args.params.as_deref())?;
+    let robot = load_robot(args.robot.as_deref(), args.params.as_deref(), None)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("{}: cannot create directory", args.out.display()))?;
 
@@ -240,7 +353,13 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         .progress_with(bar.clone())
         .map(execute)
         .collect::<Result<Vec<_>>>()?;
-    let results = Results { outcomes };
+    let forms = [robot.friction.gaussian, other_form(robot.friction.gaussian)]
+        .map(|form| form_check(robot, form));
+    let [a, b] = forms;
+    let results = Results {
+        outcomes,
+        forms: [a?, b?],
+    };
 
     bar.set_message("plotting");
     FIGURES
@@ -468,7 +587,8 @@ fn sign_text(sign: SignFunction) -> String {
             epsilon,
             accel_epsilon,
         } => format!(
-            "tanh(v/ε) with ε = {epsilon} rad/s, and sgn(a) in the Gaussian amplitude ramped              over |a| < {accel_epsilon} rad/s²"
+            "tanh(v/ε) with ε = {epsilon} rad/s, and sgn(a) in the Gaussian amplitude ramped \
+             over |a| < {accel_epsilon} rad/s²"
         ),
     }
 }
@@ -491,13 +611,15 @@ fn report(r: &Results, robot: &RobotParams) -> String {
         writeln!(
         out,
         "- Plant: {} (m1 = {}, m2 = {}, m4 = {} kg), friction: the modified Stribeck model with \
-         the Gaussian reversal term (16)–(17) with `l`, sgn(v) evaluated as {}, acceleration \
+         the Gaussian reversal term (16)–(17) with `l`, in the {} form (section 4 says why and \
+         shows the other), sgn(v) evaluated as {}, acceleration \
          read through a first-order filter of τa = {} s; masses vary as Δm1 = Δm2 = {} sin t, \
          Δm4 = {} sin t kg (59)–(60); the payload is unknown to the controllers.",
         if default_robot { "the paper's Table 1" } else { "the given robot" },
         robot.m1,
         robot.m2,
         robot.m4,
+        robot.friction.gaussian.name(),
         sign_text(plant.sign),
         plant.accel_filter_tau,
         plant.uncertainty.dm1,
@@ -637,16 +759,37 @@ fn step_section(out: &mut String, r: &Results) {
         .summary
         .tracking
         .band_deg;
+    let nrc = r.get(Study::Step, ControlLawKind::Nrc);
+    let crossings = |i: usize| {
+        let e: Vec<f64> = nrc
+            .run
+            .samples
+            .iter()
+            .filter(|s| STEP_WINDOW.contains(s.t))
+            .map(|s| s.error()[i])
+            .collect();
+        e.windows(2)
+            .filter(|w| (w[0] > 0.0) != (w[1] > 0.0))
+            .count()
+    };
+    let span = STEP_WINDOW.end - STEP_WINDOW.start;
     let _ = writeln!(
         out,
         "\nWith full friction compensation the model-based controllers do not come to rest: \
          the compensation, at the measured velocity and θ̈d = 0, and the plant's friction \
          (whose Gaussian term reads the plant's own acceleration) do not cancel near zero \
-         velocity, and the arm hunts in a slow stick-slip cycle (it persists at a 0.1 ms \
-         control period: `scara simulate --reference step --control-period 1e-4 --substep \
-         1e-5`). The same NRC without friction compensation holds a band of \
-         {:.5}° to {:.5}° (joint 1) and {:.5}° to {:.5}° (joint 2).\n",
-        plain[0].0, plain[0].1, plain[1].0, plain[1].1
+         velocity, and the NRC's error keeps crossing zero in the steady-state window \
+         ({} times on joint 1, {} on joint 2 in {span} s, about {:.0} Hz), within the bands \
+         above (try a 0.1 ms control period: `scara simulate --reference step \
+         --control-period 1e-4 --substep 1e-5`). The same NRC without friction compensation \
+         holds a band of {:.5}° to {:.5}° (joint 1) and {:.5}° to {:.5}° (joint 2).\n",
+        crossings(0),
+        crossings(1),
+        crossings(0) as f64 / (2.0 * span),
+        plain[0].0,
+        plain[0].1,
+        plain[1].0,
+        plain[1].1
     );
 }
 
@@ -821,11 +964,31 @@ fn compensation_section(out: &mut String, r: &Results) {
         out,
         "RMSE / MAXE in degrees, 0 kg. The paper has no Stribeck-only column.\n"
     );
-    let _ = writeln!(out, "| joint | compensation | hardware | simulation |");
-    let _ = writeln!(out, "|---|---|---|---|");
+    let form = r
+        .sine(0, ControlLawKind::Nrc)
+        .scenario
+        .plant
+        .robot
+        .friction
+        .gaussian;
+    let other = other_form(form);
+    let _ = writeln!(
+        out,
+        "| joint | compensation | hardware | simulation, {} form | simulation, {} form |",
+        form.name(),
+        other.name()
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|");
     for i in 0..2 {
         for (k, &c) in COMPENSATIONS.iter().enumerate() {
             let t = &r.compensation(k).summary.tracking;
+            let o = &r
+                .get(
+                    Study::CompensationOtherForm { index: k },
+                    ControlLawKind::Nrc,
+                )
+                .summary
+                .tracking;
             let hw = match c {
                 FrictionModel::None => Some(PAPER_FRICTION_TABLE[i][0]),
                 FrictionModel::CoulombViscous => Some(PAPER_FRICTION_TABLE[i][1]),
@@ -834,50 +997,98 @@ fn compensation_section(out: &mut String, r: &Results) {
             };
             let _ = writeln!(
                 out,
-                "| {} | {} | {} | {:.4} / {:.4} |",
+                "| {} | {} | {} | {:.4} / {:.4} | {:.4} / {:.4} |",
                 i + 1,
                 compensation_label(c),
                 hw.map_or("—".into(), |(a, b)| format!("{a:.4} / {b:.4}")),
                 t.rmse_deg[i],
-                t.maxe_deg[i]
+                t.maxe_deg[i],
+                o.rmse_deg[i],
+                o.maxe_deg[i]
             );
         }
     }
     let _ = writeln!(out);
     let idx = |c| COMPENSATIONS.iter().position(|&x| x == c).expect("listed");
-    let t = |c| r.compensation(idx(c)).summary.tracking;
-    let (none, cv, full) = (
-        t(FrictionModel::None),
-        t(FrictionModel::CoulombViscous),
-        t(FrictionModel::StribeckGaussian),
-    );
-    let ordered = (0..2).all(|i| {
-        full.rmse_deg[i] < cv.rmse_deg[i]
-            && cv.rmse_deg[i] < none.rmse_deg[i]
-            && full.maxe_deg[i] < cv.maxe_deg[i]
-            && cv.maxe_deg[i] < none.maxe_deg[i]
-    });
-    verdict(
-        out,
-        ordered,
-        "the full model beats Coulomb–viscous, which beats no compensation, in RMSE and MAXE on \
-         both joints.",
-        &format!(
-            "RMSE joint 1 / joint 2: full {:.4} / {:.4}°, Coulomb–viscous {:.4} / {:.4}°, none \
-             {:.4} / {:.4}°{}.",
-            full.rmse_deg[0],
-            full.rmse_deg[1],
-            cv.rmse_deg[0],
-            cv.rmse_deg[1],
-            none.rmse_deg[0],
-            none.rmse_deg[1],
-            if ordered {
-                ""
-            } else {
-                "; the ordering does not hold in every metric and joint"
-            }
+    let default_form = |c| r.compensation(idx(c)).summary.tracking;
+    let other_form_run = |c| {
+        r.get(
+            Study::CompensationOtherForm { index: idx(c) },
+            ControlLawKind::Nrc,
+        )
+        .summary
+        .tracking
+    };
+    for (label, t) in [
+        (
+            form.name(),
+            &default_form as &dyn Fn(FrictionModel) -> TrackingMetrics,
         ),
+        (other.name(), &other_form_run),
+    ] {
+        let (none, cv, full) = (
+            t(FrictionModel::None),
+            t(FrictionModel::CoulombViscous),
+            t(FrictionModel::StribeckGaussian),
+        );
+        let ordered = (0..2).all(|i| {
+            full.rmse_deg[i] < cv.rmse_deg[i]
+                && cv.rmse_deg[i] < none.rmse_deg[i]
+                && full.maxe_deg[i] < cv.maxe_deg[i]
+                && cv.maxe_deg[i] < none.maxe_deg[i]
+        });
+        verdict(
+            out,
+            ordered,
+            &format!(
+                "({label} form) the full model beats Coulomb–viscous, which beats no \
+                 compensation, in RMSE and MAXE on both joints."
+            ),
+            &format!(
+                "RMSE joint 1 / joint 2: full {:.4} / {:.4}°, Coulomb–viscous {:.4} / {:.4}°, \
+                 none {:.4} / {:.4}°{}.",
+                full.rmse_deg[0],
+                full.rmse_deg[1],
+                cv.rmse_deg[0],
+                cv.rmse_deg[1],
+                none.rmse_deg[0],
+                none.rmse_deg[1],
+                if ordered {
+                    ""
+                } else {
+                    "; the ordering does not hold in every metric and joint"
+                }
+            ),
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nThe two forms of the Gaussian reversal term (17): as printed, `fg = s exp(−(v/v_i)²)` \
+         is even in (v, a) while the rest of the law is odd, so the friction is not the same in \
+         both directions (low when leaving a reversal at positive velocity, doubled when \
+         leaving it at negative velocity). The project's default, the odd form \
+         `fg = sgn(v) s exp(−(v/v_i)²)`, applies the term to the friction's magnitude, so \
+         that F(−v, −a) = −F(v, a), as for any joint with symmetric bearings and gears. The \
+         paper's own figures cannot tell which form its hardware had; the simulated table is \
+         shown in both. What each form does to the plant alone, from this run:\n"
     );
+    let _ = writeln!(
+        out,
+        "| form | PID on the sinusoid and on its negation, from rest: largest magnitude of \
+         θ + θ_mirror (rad) | open loop, τ = [2, 0] N·m for 2 s: largest change of θ when the \
+         RK4 step is halved from {} s (rad) |",
+        StepSettings::default().substep
+    );
+    let _ = writeln!(out, "|---|---|---|");
+    for f in &r.forms {
+        let _ = writeln!(
+            out,
+            "| {} | {:.2e} | {:.2e} |",
+            f.form.name(),
+            f.mirror,
+            f.halving
+        );
+    }
     let _ = writeln!(
         out,
         "\nIn simulation the compensated model is the plant's own friction law with the same \

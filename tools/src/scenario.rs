@@ -7,9 +7,9 @@ use anyhow::{Context, Result};
 use nalgebra::Vector2;
 use scara_models::metrics::{self, Window};
 use scara_models::{
-    simulate, state, ControlLaw, ControlLawKind, FittedParams, FrictionModel, NominalModel, Plant,
-    Reference, ReferenceSignal, RobotParams, Sinusoid, State, Step, StepSettings,
-    TabulatedTrajectory, TrackingMetrics, Trajectory,
+    simulate, state, ControlLaw, ControlLawKind, FittedParams, FrictionModel, GaussianForm,
+    NominalModel, Plant, Reference, ReferenceSignal, RobotParams, Sinusoid, State, Step,
+    StepSettings, TabulatedTrajectory, TrackingMetrics, Trajectory,
 };
 
 /// The paper's initial error for the sinusoid, `ê(0) = [0.1, 0.1, 0, 0]` (rad, rad/s).
@@ -35,8 +35,13 @@ pub struct Scenario {
     pub duration: f64,
 }
 
-/// The robot of `--robot` (or the paper's), with `--params` applied.
-pub fn load_robot(robot: Option<&Path>, params: Option<&Path>) -> Result<RobotParams> {
+/// The robot of `--robot` (or the paper's), with `--params` applied, and the Gaussian
+/// form of `--gaussian` in place of theirs.
+pub fn load_robot(
+    robot: Option<&Path>,
+    params: Option<&Path>,
+    gaussian: Option<GaussianForm>,
+) -> Result<RobotParams> {
     let mut p = match robot {
         Some(path) => RobotParams::from_toml_file(path)?,
         None => RobotParams::default(),
@@ -47,7 +52,17 @@ pub fn load_robot(robot: Option<&Path>, params: Option<&Path>) -> Result<RobotPa
             .with_fitted(&fitted)
             .map_err(|e| e.in_file(&path.display().to_string()))?;
     }
+    if let Some(form) = gaussian {
+        p.friction.gaussian = form;
+    }
     Ok(p)
+}
+
+/// The values of `--gaussian`: the model crate's names of [`GaussianForm`].
+pub fn gaussian_form() -> impl clap::builder::TypedValueParser<Value = GaussianForm> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(GaussianForm::ALL.map(GaussianForm::name))
+        .map(|name| GaussianForm::from_name(&name).expect("clap admits only the names"))
 }
 
 /// The paper's step (52) or sinusoid (53), or a replayed trajectory file.

@@ -3,12 +3,12 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use scara_models::{ControlLawKind, FrictionModel, MassUncertainty, StepSettings};
+use scara_models::{ControlLawKind, FrictionModel, GaussianForm, MassUncertainty, StepSettings};
 
 use crate::output::write_atomically;
 use crate::plot;
 use crate::scenario::{
-    last_half, load_robot, reference_signal, ReferenceKind, RunSummary, Scenario,
+    gaussian_form, last_half, load_robot, reference_signal, ReferenceKind, RunSummary, Scenario,
 };
 
 /// Options of `scara simulate`.
@@ -49,6 +49,11 @@ pub struct SimulateArgs {
     /// Fitted parameters (TOML, as written by identification) replacing the robot's.
     #[arg(long, value_name = "FILE")]
     params: Option<PathBuf>,
+    /// Form of the Gaussian reversal term in the plant and in the compensation, in place
+    /// of the robot's (default odd: the same friction in both directions; printed: (17)
+    /// as printed).
+    #[arg(long, value_parser = gaussian_form())]
+    gaussian: Option<GaussianForm>,
     /// Control period (s).
     #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
     control_period: f64,
@@ -125,7 +130,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     if !(args.payload.is_finite() && args.payload >= 0.0) {
         bail!("--payload must be zero or positive, got {}", args.payload);
     }
-    let robot = load_robot(args.robot.as_deref(), args.params.as_deref())?;
+    let robot = load_robot(args.robot.as_deref(), args.params.as_deref(), args.gaussian)?;
     let reference = reference_signal(args.reference, args.trajectory.as_deref())?;
     let mut scenario = Scenario::paper(
         args.controller.into(),
