@@ -168,6 +168,113 @@ fn invalid_robot_value_names_the_field() {
         "0.1",
     ]);
     assert_one_line_error(&o, "m4");
+    // Said once, not once per layer of the error.
+    assert_eq!(stderr(&o).matches("a mass must be positive").count(), 1);
+}
+
+#[test]
+fn endless_or_huge_runs_are_refused_up_front_in_short_words() {
+    let start = std::time::Instant::now();
+    for (args, needle) in [
+        (&["--duration", "1e12"][..], "duration"),
+        (&["--duration", "1e6"][..], "duration"),
+        (&["--substep", "1e-300"][..], "1e-300"),
+        (
+            &["--control-period", "1e-300", "--substep", "1e-300"][..],
+            "substep",
+        ),
+    ] {
+        let mut all = vec!["simulate"];
+        all.extend_from_slice(args);
+        let o = scara(&all);
+        assert_one_line_error(&o, needle);
+        assert!(stderr(&o).len() < 200, "a short line: {}", stderr(&o));
+    }
+    assert!(start.elapsed().as_secs_f64() < 30.0, "refused, not run");
+}
+
+#[test]
+fn a_run_that_leaves_the_finite_range_fails_and_writes_nothing() {
+    let dir = scratch("nonfinite");
+    let traj = dir.join("traj.csv");
+    fs::write(&traj, "time,qd1,qd2\n0,0,0\n1,1e200,0\n2,0,0\n").unwrap();
+    let out = dir.join("run.csv");
+    let o = scara(&[
+        "simulate",
+        "--trajectory",
+        traj.to_str().unwrap(),
+        "--duration",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "finite");
+    assert!(!out.exists());
+}
+
+#[test]
+fn outputs_are_written_together_and_only_to_files() {
+    let dir = scratch("together");
+    let (csv_path, png) = (dir.join("h.csv"), dir.join("nodir").join("p.png"));
+    let o = scara(&[
+        "simulate",
+        "--duration",
+        "0.5",
+        "--out",
+        csv_path.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "nodir");
+    assert!(!csv_path.exists(), "the CSV is not left behind");
+    assert_eq!(fs::read_dir(&dir).unwrap().count(), 0, "no temporary file");
+    // An output path that exists and is not a regular file (here a folder) is refused.
+    let o = scara(&[
+        "simulate",
+        "--duration",
+        "0.5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "not a regular file");
+    assert!(dir.is_dir());
+}
+
+#[test]
+fn two_value_options_take_the_comma_form() {
+    let dir = scratch("comma");
+    let out = dir.join("traj.csv");
+    let o = scara(&[
+        "excite",
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "4",
+        "--position-limit",
+        "1.5,1.2",
+        "--velocity-limit",
+        "1.0,1.0",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.is_file());
+    let o = scara(&[
+        "excite",
+        "--out",
+        out.to_str().unwrap(),
+        "--position-limit",
+        "1.5",
+    ]);
+    assert_one_line_error(&o, "--position-limit");
+}
+
+#[test]
+fn a_trajectory_with_a_repeated_column_is_refused() {
+    let dir = scratch("dupcol");
+    let traj = dir.join("traj.csv");
+    fs::write(&traj, "time,qd1,qd2,qd2\n0,0,0,0\n1,0,0,0\n").unwrap();
+    let o = scara(&["simulate", "--trajectory", traj.to_str().unwrap()]);
+    assert_one_line_error(&o, "qd2");
+    assert!(stderr(&o).contains("twice"), "{}", stderr(&o));
 }
 
 #[test]

@@ -7,7 +7,7 @@ use thiserror::Error;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ModelError {
     /// A parameter has a value the model cannot use.
-    #[error("{name} = {value}: {reason}")]
+    #[error("{name} = {}: {reason}", short(*value))]
     InvalidParameter {
         /// The parameter's name as in `MODEL.md`.
         name: String,
@@ -54,6 +54,17 @@ pub enum ModelError {
         /// What is wrong.
         message: String,
     },
+    /// A run whose state, torque or reference stopped being finite: the inputs were
+    /// finite but beyond what the model can integrate.
+    #[error("the simulation left the finite range at t = {} s: {what} is {}", short(*time), short(*value))]
+    NotFinite {
+        /// Simulated time of the first non-finite value (s).
+        time: f64,
+        /// Which quantity (`q1`, `tau2`, `qd1`, ...).
+        what: String,
+        /// Its value (NaN or ±inf).
+        value: f64,
+    },
     /// A setting (step sizes, durations, windows) that cannot work.
     #[error("{name}: {reason}")]
     InvalidSetting {
@@ -78,5 +89,37 @@ impl ModelError {
             name: name.to_owned(),
             reason: reason.into(),
         }
+    }
+}
+
+/// A number as people write it: the shortest round-trip form, in exponent notation when it is
+/// very large or very small (`1e-300`, not three hundred digits), plain otherwise (`0.5`).
+pub fn short(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !a.is_finite() || (1e-3..1e6).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_short() {
+        assert_eq!(short(1e-300), "1e-300");
+        assert_eq!(short(-1.5e200), "-1.5e200");
+        assert_eq!(short(0.5), "0.5");
+        assert_eq!(short(1234.5), "1234.5");
+        assert_eq!(short(0.0), "0");
+        assert_eq!(short(f64::NAN), "NaN");
+        let e = ModelError::InvalidParameter {
+            name: "substep".into(),
+            value: 1e-300,
+            reason: "too small".into(),
+        };
+        assert_eq!(e.to_string(), "substep = 1e-300: too small");
     }
 }

@@ -211,6 +211,17 @@ impl TabulatedTrajectory {
             .headers()
             .map_err(|e| data_error(&file, 1, None, e.to_string()))?
             .clone();
+        // A repeated name would leave open which column is meant.
+        for (k, name) in headers.iter().enumerate() {
+            if headers.iter().take(k).any(|h| h == name) {
+                return Err(data_error(
+                    &file,
+                    1,
+                    Some(name),
+                    "the column name appears twice".to_owned(),
+                ));
+            }
+        }
         let column = |name: &str| {
             headers
                 .iter()
@@ -391,6 +402,20 @@ mod tests {
     fn spline_rejects_time_going_back() {
         let e = TabulatedTrajectory::new(vec![0.0, 1.0, 1.0], vec![0.0; 3], vec![0.0; 3]);
         assert!(e.is_err());
+    }
+
+    #[test]
+    fn a_repeated_column_is_refused_by_name() {
+        let path = std::env::temp_dir().join(format!("scara-dup-{}.csv", std::process::id()));
+        std::fs::write(&path, "time,qd1,qd2,qd1\n0,0,0,1\n1,0,0,1\n").unwrap();
+        let e = TabulatedTrajectory::from_csv(&path)
+            .unwrap_err()
+            .to_string();
+        std::fs::remove_file(&path).unwrap();
+        assert!(
+            e.contains("line 1") && e.contains("qd1") && e.contains("twice"),
+            "{e}"
+        );
     }
 }
 

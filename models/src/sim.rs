@@ -30,17 +30,51 @@ impl Default for StepSettings {
     }
 }
 
+/// The smallest RK4 step a simulation takes (s): far below any step the plant needs
+/// (1e-4 s is converged), and far above the steps at which a run would never end.
+pub const MIN_SUBSTEP: f64 = 1e-8;
+
+/// The most RK4 steps in one control period.
+pub const MAX_SUBSTEPS_PER_PERIOD: usize = 100_000;
+
+/// The most samples (control periods) one [`simulate`] records: 10⁷ samples take 1.5 GB
+/// (10⁴ s at the default 1 ms period).
+pub const MAX_SAMPLES: usize = 10_000_000;
+
+/// The most RK4 steps one [`simulate`] takes: about three minutes on one core.
+pub const MAX_RK4_STEPS: f64 = 1e9;
+
 impl StepSettings {
     /// Number of RK4 steps per control period; an error unless the substep divides the
-    /// control period (to 1e-9 relative).
+    /// control period (to 1e-9 relative) and both are within the documented bounds
+    /// ([`MIN_SUBSTEP`], [`MAX_SUBSTEPS_PER_PERIOD`]).
     pub fn substeps(&self) -> Result<usize, ModelError> {
         if !(self.control_period.is_finite() && self.control_period > 0.0) {
             return Err(ModelError::setting("control_period", "must be positive"));
         }
-        if !(self.substep.is_finite() && self.substep > 0.0) {
-            return Err(ModelError::setting("substep", "must be positive"));
+        if !(self.substep.is_finite() && self.substep >= MIN_SUBSTEP) {
+            return Err(ModelError::setting(
+                "substep",
+                format!(
+                    "{} s: must be at least {} s",
+                    crate::short(self.substep),
+                    crate::short(MIN_SUBSTEP)
+                ),
+            ));
         }
         let ratio = self.control_period / self.substep;
+        if ratio > MAX_SUBSTEPS_PER_PERIOD as f64 * (1.0 + 1e-9) {
+            return Err(ModelError::setting(
+                "substep",
+                format!(
+                    "{} s makes {} steps per control period of {} s; at most {}",
+                    crate::short(self.substep),
+                    crate::short(ratio.round()),
+                    crate::short(self.control_period),
+                    MAX_SUBSTEPS_PER_PERIOD
+                ),
+            ));
+        }
         let n = ratio.round();
         if n < 1.0 || (ratio - n).abs() > 1e-9 * ratio {
             return Err(ModelError::setting(
@@ -137,6 +171,35 @@ pub struct Sample {
 }
 
 impl Sample {
+    /// An error naming the first quantity of this sample that is not finite.
+    fn check_finite(&self) -> Result<(), ModelError> {
+        let r = &self.input.reference;
+        let named = [
+            ("q1", self.x[0]),
+            ("q2", self.x[1]),
+            ("dq1", self.x[2]),
+            ("dq2", self.x[3]),
+            ("af1", self.x[4]),
+            ("af2", self.x[5]),
+            ("qd1", r.q[0]),
+            ("qd2", r.q[1]),
+            ("dqd1", r.dq[0]),
+            ("dqd2", r.dq[1]),
+            ("ddqd1", r.ddq[0]),
+            ("ddqd2", r.ddq[1]),
+            ("tau1", self.tau[0]),
+            ("tau2", self.tau[1]),
+        ];
+        match named.iter().find(|(_, v)| !v.is_finite()) {
+            None => Ok(()),
+            Some((what, value)) => Err(ModelError::NotFinite {
+                time: self.t,
+                what: (*what).to_owned(),
+                value: *value,
+            }),
+        }
+    }
+
     /// Tracking error `e = θ − θd` (rad).
     pub fn error(&self) -> Vector2<f64> {
         self.input.error()
@@ -211,7 +274,31 @@ pub fn simulate<C: Controller + ?Sized, R: Reference + ?Sized>(
     }
     let period = steps.control_period;
     let h = period / n_sub as f64;
-    let n = (duration / period).round() as usize;
+    let periods = (duration / period).round();
+    if periods >= MAX_SAMPLES as f64 {
+        return Err(ModelError::setting(
+            "duration",
+            format!(
+                "{} s at a control period of {} s is {} samples; at most {MAX_SAMPLES}",
+                crate::short(duration),
+                crate::short(period),
+                crate::short(periods + 1.0)
+            ),
+        ));
+    }
+    if periods * n_sub as f64 > MAX_RK4_STEPS {
+        return Err(ModelError::setting(
+            "duration",
+            format!(
+                "{} s in RK4 steps of {} s is {} RK4 steps; at most {}",
+                crate::short(duration),
+                crate::short(h),
+                crate::short(periods * n_sub as f64),
+                crate::short(MAX_RK4_STEPS)
+            ),
+        ));
+    }
+    let n = periods as usize;
     let mut samples = Vec::with_capacity(n + 1);
     let mut x = x0;
     for k in 0..=n {
@@ -222,7 +309,9 @@ pub fn simulate<C: Controller + ?Sized, R: Reference + ?Sized>(
             reference: reference.sample(t),
         };
         let tau = controller.torque(&input);
-        samples.push(Sample { t, x, input, tau });
+        let sample = Sample { t, x, input, tau };
+        sample.check_finite()?;
+        samples.push(sample);
         if k == n {
             break;
         }
@@ -473,6 +562,60 @@ mod tests {
                 "{kind:?} step: |e| {last}"
             );
         }
+    }
+
+    #[test]
+    fn endless_runs_are_refused_up_front() {
+        let plant = Plant::default();
+        let c = ControlLaw::paper(ControlLawKind::Pid, NominalModel::default());
+        let run = |steps: StepSettings, duration: f64| {
+            simulate(
+                &plant,
+                &mut c.clone(),
+                &Step::default(),
+                steps,
+                state(Vector2::zeros(), Vector2::zeros()),
+                duration,
+            )
+        };
+        let e = run(StepSettings::default(), 1e12).unwrap_err().to_string();
+        assert!(e.contains("duration") && e.contains("1e12"), "{e}");
+        for (period, substep) in [(1e-3, 1e-300), (1e-300, 1e-300), (1.0, 1e-7)] {
+            let steps = StepSettings {
+                control_period: period,
+                substep,
+            };
+            let e = run(steps, 1.0).unwrap_err().to_string();
+            assert!(e.contains("substep"), "{e}");
+        }
+        // 10⁵ s at 1 s periods of 10⁴ steps each: 10⁹ steps allowed; 2·10⁵ s is not.
+        let long = StepSettings {
+            control_period: 1.0,
+            substep: 1e-4,
+        };
+        let e = run(long, 2e5).unwrap_err().to_string();
+        assert!(e.contains("RK4 steps"), "{e}");
+    }
+
+    #[test]
+    fn a_run_that_leaves_the_finite_range_is_an_error() {
+        // Finite but absurd: a reference of 1e200 rad makes the PID torque overflow.
+        let plant = Plant::default();
+        let mut c = ControlLaw::paper(ControlLawKind::Pid, NominalModel::default());
+        let step = Step {
+            target: Vector2::new(1e200, 0.0),
+            ..Step::default()
+        };
+        let e = simulate(
+            &plant,
+            &mut c,
+            &step,
+            StepSettings::default(),
+            state(Vector2::zeros(), Vector2::zeros()),
+            1.0,
+        )
+        .unwrap_err();
+        assert!(matches!(e, ModelError::NotFinite { .. }), "{e}");
     }
 
     #[test]

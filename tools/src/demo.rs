@@ -14,7 +14,7 @@ use scara_models::{
     TrackingMetrics, Trajectory,
 };
 
-use crate::output::write_bytes;
+use crate::output::Outputs;
 use crate::plot::{self, Panel, Series};
 use crate::scenario::{last_half, Scenario};
 use crate::{fmu_cmd, identify_cmd};
@@ -136,10 +136,12 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     };
 
     let figure = args.out.join("demo_tracking.png");
-    plot_runs(&figure, &runs)?;
+    let outputs = Outputs::new();
+    plot_runs(&outputs, &figure, &runs)?;
     let report = report(args, &truth, &fitted_robot, &fitted, &runs)?;
     let report_path = args.out.join("report.md");
-    write_bytes(&report_path, report.as_bytes())?;
+    outputs.stage_bytes(&report_path, report.as_bytes())?;
+    outputs.commit()?;
     println!("wrote {}", report_path.display());
     Ok(())
 }
@@ -250,7 +252,7 @@ fn fmu_metrics(rows: &[FmuRow], duration: f64) -> Result<TrackingMetrics> {
 /// differences between the runs.
 const PLOT_FROM: f64 = 1.0;
 
-fn plot_runs(path: &Path, runs: &Runs) -> Result<()> {
+fn plot_runs(out: &Outputs, path: &Path, runs: &Runs) -> Result<()> {
     let late = |points: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
         points.into_iter().filter(|p| p.0 >= PLOT_FROM).collect()
     };
@@ -282,7 +284,7 @@ fn plot_runs(path: &Path, runs: &Runs) -> Result<()> {
             ],
         })
         .collect();
-    plot::panels(path, &panels)
+    plot::panels(out, path, &panels)
 }
 
 fn report(

@@ -15,7 +15,7 @@ use scara_identify::{
 };
 use scara_models::{ControlLaw, GaussianForm, Pid, RobotParams};
 
-use crate::output::write_bytes;
+use crate::output::{write_bytes, Outputs};
 use crate::plot::{panels, Panel, Series};
 use crate::scenario::{gaussian_form, load_robot};
 
@@ -51,10 +51,10 @@ pub struct IdentifyArgs {
     #[arg(long, requires_all = ["torque_constant", "gear_ratio"])]
     pub currents: bool,
     /// Motor torque constants k1,k2 (N·m/A), with --currents.
-    #[arg(long, value_name = "K1,K2", value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_name = "K1,K2", value_delimiter = ',', num_args = 1..=2)]
     pub torque_constant: Option<Vec<f64>>,
     /// Gear ratios n1,n2 (motor turns per joint turn), with --currents.
-    #[arg(long, value_name = "N1,N2", value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_name = "N1,N2", value_delimiter = ',', num_args = 1..=2)]
     pub gear_ratio: Option<Vec<f64>>,
     /// Cut-off of the zero-phase position filter before differentiation (Hz).
     #[arg(long, default_value_t = FitSettings::default().position_cutoff)]
@@ -71,7 +71,7 @@ pub struct IdentifyArgs {
         long,
         value_name = "KP1,KP2",
         value_delimiter = ',',
-        num_args = 2,
+        num_args = 1..=2,
         requires = "refine"
     )]
     pub kp: Option<Vec<f64>>,
@@ -80,7 +80,7 @@ pub struct IdentifyArgs {
         long,
         value_name = "KI1,KI2",
         value_delimiter = ',',
-        num_args = 2,
+        num_args = 1..=2,
         requires = "refine"
     )]
     pub ki: Option<Vec<f64>>,
@@ -89,7 +89,7 @@ pub struct IdentifyArgs {
         long,
         value_name = "KD1,KD2",
         value_delimiter = ',',
-        num_args = 2,
+        num_args = 1..=2,
         requires = "refine"
     )]
     pub kd: Option<Vec<f64>>,
@@ -137,10 +137,10 @@ pub struct ExciteArgs {
     #[arg(long, default_value_t = 0.1)]
     pub base_freq: f64,
     /// Largest |angle| per joint, q1,q2 (rad).
-    #[arg(long, value_name = "Q1,Q2", value_delimiter = ',', num_args = 2, default_values_t = ExciteSettings::default().position_limit)]
+    #[arg(long, value_name = "Q1,Q2", value_delimiter = ',', num_args = 1..=2, default_values_t = ExciteSettings::default().position_limit)]
     pub position_limit: Vec<f64>,
     /// Largest |velocity| per joint, v1,v2 (rad/s).
-    #[arg(long, value_name = "V1,V2", value_delimiter = ',', num_args = 2, default_values_t = ExciteSettings::default().velocity_limit)]
+    #[arg(long, value_name = "V1,V2", value_delimiter = ',', num_args = 1..=2, default_values_t = ExciteSettings::default().velocity_limit)]
     pub velocity_limit: Vec<f64>,
     /// Seed of the design's random start.
     #[arg(long, default_value_t = 1)]
@@ -234,22 +234,34 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
     let result = identify(&logs, validation.as_ref(), &robot, &settings, &progress);
     bar.finish_and_clear();
     let (report, data, held_out) = result?;
-    let text = fitted_toml(&fitted_params(&report))?;
-    write_bytes(&args.out, text.as_bytes())?;
-    println!("{}", summary(&report));
-    println!("wrote {}", args.out.display());
+    if let FitStatus::LinearStepFailed(why) = &report.status {
+        bail!("the fit failed: its bounded linear step did not solve ({why}); nothing written");
+    }
+    let fitted = fitted_params(&report);
+    // A file the model would refuse is not a result: say why and write nothing.
+    robot.with_fitted(&fitted).map_err(|e| {
+        anyhow::anyhow!("the fit gave values the model refuses ({e}); nothing written")
+    })?;
+    let text = fitted_toml(&fitted)?;
+    let outputs = Outputs::new();
+    outputs.stage_bytes(&args.out, text.as_bytes())?;
     if let Some(dir) = &args.report {
         std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
         let fitted = data.comparison(&report.estimate);
         for (k, c) in fitted.iter().enumerate() {
-            plot_comparison(&dir.join(format!("fit-{}.png", k + 1)), c)?;
+            plot_comparison(&outputs, &dir.join(format!("fit-{}.png", k + 1)), c)?;
         }
         let validated = held_out.map(|v| v.comparison(&report.estimate));
         if let Some(v) = validated.as_ref().and_then(|v| v.first()) {
-            plot_comparison(&dir.join("validation.png"), v)?;
+            plot_comparison(&outputs, &dir.join("validation.png"), v)?;
         }
         let md = report_markdown(&report, &args.logs, args.validate.as_deref(), fitted.len());
-        write_bytes(&dir.join("report.md"), md.as_bytes())?;
+        outputs.stage_bytes(&dir.join("report.md"), md.as_bytes())?;
+    }
+    outputs.commit()?;
+    println!("{}", summary(&report));
+    println!("wrote {}", args.out.display());
+    if let Some(dir) = &args.report {
         println!("wrote {}", dir.join("report.md").display());
     }
     Ok(())
@@ -277,7 +289,7 @@ fn summary(report: &FitReport) -> String {
     s
 }
 
-fn plot_comparison(path: &Path, c: &TorqueComparison) -> Result<()> {
+fn plot_comparison(out: &Outputs, path: &Path, c: &TorqueComparison) -> Result<()> {
     let mut list = Vec::new();
     for i in 0..2 {
         let at = |v: &[f64]| {
@@ -306,7 +318,7 @@ fn plot_comparison(path: &Path, c: &TorqueComparison) -> Result<()> {
             series: vec![Series::new("residual", at(&residual))],
         });
     }
-    panels(path, &list)
+    panels(out, path, &list)
 }
 
 fn report_markdown(
@@ -484,13 +496,15 @@ pub fn run_synth(args: &SynthArgs) -> Result<()> {
     bar.finish_and_clear();
     let (train, validate) = (train?, validate?);
     std::fs::create_dir_all(&args.out).with_context(|| format!("{}", args.out.display()))?;
+    let outputs = Outputs::new();
     for (name, log) in [("train.csv", &train), ("validate.csv", &validate)] {
         let mut buf = Vec::new();
         log.write_csv(&mut buf)?;
-        write_bytes(&args.out.join(name), &buf)?;
+        outputs.stage_bytes(&args.out.join(name), &buf)?;
     }
     let truth_text = toml::to_string(&settings.truth)?;
-    write_bytes(&args.out.join("truth.toml"), truth_text.as_bytes())?;
+    outputs.stage_bytes(&args.out.join("truth.toml"), truth_text.as_bytes())?;
+    outputs.commit()?;
     println!(
         "wrote {}/train.csv, validate.csv ({} s each, PID, {} counts/rev, σ = {} N·m) and truth.toml",
         args.out.display(),

@@ -58,7 +58,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", one_line(&format!("{e:#}")));
+            eprintln!("error: {}", error_line(&e));
             ExitCode::FAILURE
         }
     }
@@ -94,4 +94,40 @@ fn usage_error(e: clap::Error) -> ExitCode {
 
 fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// An error and its causes on one line, each said once: a cause whose text the message
+/// already holds (an error that prints its source) is not repeated.
+fn error_line(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let text = one_line(&cause.to_string());
+        if line.contains(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line += ": ";
+        }
+        line += &text;
+    }
+    line
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_error_that_prints_its_source_is_said_once() {
+        let inner = scara_models::ModelError::InvalidParameter {
+            name: "m2".into(),
+            value: -0.5,
+            reason: "a mass must be positive".into(),
+        };
+        let e = anyhow::Error::new(inner.in_file("robot.toml")).context("loading the robot");
+        assert_eq!(
+            error_line(&e),
+            "loading the robot: robot.toml: m2 = -0.5: a mass must be positive"
+        );
+    }
 }

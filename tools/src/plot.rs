@@ -7,7 +7,7 @@ use anyhow::{anyhow, Result};
 use plotters::prelude::*;
 use scara_models::Trajectory;
 
-use crate::output::write_atomically;
+use crate::output::Outputs;
 
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 
@@ -64,9 +64,9 @@ fn range_of(series: &[Series], pick: impl Fn(&(f64, f64)) -> f64) -> Range<f64> 
     (lo - pad)..(hi + pad)
 }
 
-/// Draw `panels` stacked vertically into a PNG at `path`, written atomically.
-pub fn panels(path: &Path, panels: &[Panel]) -> Result<()> {
-    write_atomically(path, |temp| {
+/// Draw `panels` stacked vertically into a PNG at `path`, staged in `out`.
+pub fn panels(out: &Outputs, path: &Path, panels: &[Panel]) -> Result<()> {
+    out.stage(path, |temp| {
         let height = 360 * panels.len() as u32;
         let root = BitMapBackend::new(temp, (1100, height)).into_drawing_area();
         root.fill(&WHITE)
@@ -130,7 +130,7 @@ pub fn curve(run: &Trajectory, f: impl Fn(&scara_models::sim::Sample) -> f64) ->
 }
 
 /// Tracking error (degrees) and torque (N·m) of both joints.
-pub fn error_and_torque(path: &Path, title: &str, run: &Trajectory) -> Result<()> {
+pub fn error_and_torque(out: &Outputs, path: &Path, title: &str, run: &Trajectory) -> Result<()> {
     let errors = Panel {
         title: format!("{title}: tracking error"),
         y_label: "e (deg)".into(),
@@ -145,5 +145,5 @@ pub fn error_and_torque(path: &Path, title: &str, run: &Trajectory) -> Result<()
             .map(|i| Series::new(format!("tau{}", i + 1), curve(run, |s| s.tau[i])))
             .collect(),
     };
-    panels(path, &[errors, torques])
+    panels(out, path, &[errors, torques])
 }

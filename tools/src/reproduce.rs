@@ -18,7 +18,7 @@ use scara_models::{
     Trajectory, Window,
 };
 
-use crate::output::write_bytes;
+use crate::output::Outputs;
 use crate::plot::{self, Panel, Series};
 use crate::scenario::{load_robot, RunSummary, Scenario, SETTLING_BAND};
 
@@ -337,9 +337,6 @@ impl Results {
 /// Run `scara reproduce`.
 pub fn run(args: &ReproduceArgs) -> Result<()> {
     let robot = load_robot(args.robot.as_deref(), args.params.as_deref(), None)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("{}: cannot create directory", args.out.display()))?;
-
     let cases = cases(robot);
     let figures = FIGURES.len() as u64;
     let bar = ProgressBar::new(cases.len() as u64 + figures + 1).with_style(
@@ -361,11 +358,16 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         forms: [a?, b?],
     };
 
+    // The folder is made once the runs have succeeded; the report and every figure are
+    // then written together or not at all.
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("{}: cannot create directory", args.out.display()))?;
+    let outputs = Outputs::new();
     bar.set_message("plotting");
     FIGURES
         .par_iter()
         .map(|(name, draw)| {
-            let r = draw(&results, &args.out.join(name));
+            let r = draw(&results, &outputs, &args.out.join(name));
             bar.inc(1);
             r
         })
@@ -373,7 +375,8 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
 
     bar.set_message("report");
     let report = report(&results, &robot);
-    write_bytes(&args.out.join("report.md"), report.as_bytes())?;
+    outputs.stage_bytes(&args.out.join("report.md"), report.as_bytes())?;
+    outputs.commit()?;
     bar.inc(1);
     bar.finish_and_clear();
     println!(
@@ -388,7 +391,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
 // ---------------------------------------------------------------------------------------
 // Figures
 
-type Figure = fn(&Results, &Path) -> Result<()>;
+type Figure = fn(&Results, &Outputs, &Path) -> Result<()>;
 
 const FIGURES: [(&str, Figure); 9] = [
     ("fig02_03_step_response.png", fig_step),
@@ -396,9 +399,15 @@ const FIGURES: [(&str, Figure); 9] = [
     ("fig06_07_sine_error.png", fig_sine_error),
     ("fig08_09_sine_torque.png", fig_sine_torque),
     ("fig19_20_friction_compensation.png", fig_compensation),
-    ("fig21_22_payload_0kg.png", |r, p| fig_payload(r, p, 0)),
-    ("fig23_24_payload_0.5kg.png", |r, p| fig_payload(r, p, 1)),
-    ("fig25_26_payload_1kg.png", |r, p| fig_payload(r, p, 2)),
+    ("fig21_22_payload_0kg.png", |r, o, p| {
+        fig_payload(r, o, p, 0)
+    }),
+    ("fig23_24_payload_0.5kg.png", |r, o, p| {
+        fig_payload(r, o, p, 1)
+    }),
+    ("fig25_26_payload_1kg.png", |r, o, p| {
+        fig_payload(r, o, p, 2)
+    }),
     ("certificate_phi.png", fig_phi),
 ];
 
@@ -441,7 +450,7 @@ fn by_controller(results: &Results, study: Study) -> Vec<(&'static str, &Outcome
         .collect()
 }
 
-fn fig_step(r: &Results, path: &Path) -> Result<()> {
+fn fig_step(r: &Results, out: &Outputs, path: &Path) -> Result<()> {
     let o = by_controller(r, Study::Step);
     let panels = joint_panels(
         "Step response (Figs. 2-3)",
@@ -450,10 +459,10 @@ fn fig_step(r: &Results, path: &Path) -> Result<()> {
         |s, i| s.x[i] * DEG,
         Some(&|s, i| s.input.reference.q[i] * DEG),
     );
-    plot::panels(path, &panels)
+    plot::panels(out, path, &panels)
 }
 
-fn fig_sine_tracking(r: &Results, path: &Path) -> Result<()> {
+fn fig_sine_tracking(r: &Results, out: &Outputs, path: &Path) -> Result<()> {
     let o = by_controller(r, Study::Sine { payload_index: 0 });
     let panels = joint_panels(
         "Sinusoid tracking (Figs. 4-5)",
@@ -462,10 +471,10 @@ fn fig_sine_tracking(r: &Results, path: &Path) -> Result<()> {
         |s, i| s.x[i] * DEG,
         Some(&|s, i| s.input.reference.q[i] * DEG),
     );
-    plot::panels(path, &panels)
+    plot::panels(out, path, &panels)
 }
 
-fn fig_sine_error(r: &Results, path: &Path) -> Result<()> {
+fn fig_sine_error(r: &Results, out: &Outputs, path: &Path) -> Result<()> {
     let o = by_controller(r, Study::Sine { payload_index: 0 });
     let panels = joint_panels(
         "Tracking error (Figs. 6-7)",
@@ -474,10 +483,10 @@ fn fig_sine_error(r: &Results, path: &Path) -> Result<()> {
         |s, i| s.error()[i] * DEG,
         None,
     );
-    plot::panels(path, &panels)
+    plot::panels(out, path, &panels)
 }
 
-fn fig_sine_torque(r: &Results, path: &Path) -> Result<()> {
+fn fig_sine_torque(r: &Results, out: &Outputs, path: &Path) -> Result<()> {
     let o = by_controller(r, Study::Sine { payload_index: 0 });
     let panels = joint_panels(
         "Control torque (Figs. 8-9)",
@@ -486,10 +495,10 @@ fn fig_sine_torque(r: &Results, path: &Path) -> Result<()> {
         |s, i| s.tau[i],
         None,
     );
-    plot::panels(path, &panels)
+    plot::panels(out, path, &panels)
 }
 
-fn fig_compensation(r: &Results, path: &Path) -> Result<()> {
+fn fig_compensation(r: &Results, out: &Outputs, path: &Path) -> Result<()> {
     let o: Vec<(&str, &Outcome)> = (0..COMPENSATIONS.len())
         .map(|k| (compensation_label(COMPENSATIONS[k]), r.compensation(k)))
         .collect();
@@ -500,17 +509,17 @@ fn fig_compensation(r: &Results, path: &Path) -> Result<()> {
         |s, i| s.error()[i] * DEG,
         None,
     );
-    plot::panels(path, &panels)
+    plot::panels(out, path, &panels)
 }
 
-fn fig_payload(r: &Results, path: &Path, payload_index: usize) -> Result<()> {
+fn fig_payload(r: &Results, out: &Outputs, path: &Path, payload_index: usize) -> Result<()> {
     let o = by_controller(r, Study::Sine { payload_index });
     let title = format!("Tracking error, {} kg payload", PAYLOADS[payload_index]);
     let panels = joint_panels(&title, "e (deg)", &o, |s, i| s.error()[i] * DEG, None);
-    plot::panels(path, &panels)
+    plot::panels(out, path, &panels)
 }
 
-fn fig_phi(r: &Results, path: &Path) -> Result<()> {
+fn fig_phi(r: &Results, out: &Outputs, path: &Path) -> Result<()> {
     let mut series = Vec::new();
     for (k, &payload) in PAYLOADS.iter().enumerate() {
         let o = r.sine(k, ControlLawKind::Nrc);
@@ -537,6 +546,7 @@ fn fig_phi(r: &Results, path: &Path) -> Result<()> {
         dashed: true,
     });
     plot::panels(
+        out,
         path,
         &[Panel {
             title: "Lumped uncertainty |Phi| (26) along the sinusoid runs".into(),

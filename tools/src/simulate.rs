@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use scara_models::{ControlLawKind, FrictionModel, GaussianForm, MassUncertainty, StepSettings};
 
-use crate::output::write_atomically;
+use crate::output::Outputs;
 use crate::plot;
 use crate::scenario::{
     gaussian_form, last_half, load_robot, reference_signal, ReferenceKind, RunSummary, Scenario,
@@ -152,8 +152,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let window = last_half(args.duration);
     let summary = RunSummary::new(&scenario.reference, &run, window)?;
 
+    // Both outputs, or neither.
+    let outputs = Outputs::new();
     if let Some(path) = &args.out {
-        write_atomically(path, |temp| {
+        outputs.stage(path, |temp| {
             let file = std::fs::File::create(temp)
                 .with_context(|| format!("{}: cannot create", path.display()))?;
             run.write_csv(std::io::BufWriter::new(file))
@@ -173,8 +175,9 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             },
             args.payload
         );
-        plot::error_and_torque(path, &title, &run)?;
+        plot::error_and_torque(&outputs, path, &title, &run)?;
     }
+    outputs.commit()?;
     print_summary(&scenario, &summary);
     Ok(())
 }
