@@ -219,23 +219,31 @@ pub const TRAJECTORY_HEADER: [&str; 9] = [
 ];
 
 impl Trajectory {
-    /// Write as CSV with [`TRAJECTORY_HEADER`], SI units, one row per control period.
+    /// Write as CSV with [`TRAJECTORY_HEADER`], SI units, one row per control period, each
+    /// number in its shortest form that reads back exactly (`ryu`: this is most of the
+    /// cost of writing a long run).
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> Result<(), csv::Error> {
-        let mut w = csv::Writer::from_writer(out);
-        w.write_record(TRAJECTORY_HEADER)?;
+        use std::io::Write as _;
+        let mut out = std::io::BufWriter::with_capacity(1 << 16, out);
+        out.write_all(TRAJECTORY_HEADER.join(",").as_bytes())?;
+        out.write_all(b"\n")?;
+        let mut number = ryu::Buffer::new();
         for s in &self.samples {
             let q = angles(&s.x);
             let dq = velocities(&s.x);
             let r = s.input.reference.q;
-            w.write_record(
-                [
-                    s.t, q[0], q[1], dq[0], dq[1], r[0], r[1], s.tau[0], s.tau[1],
-                ]
-                .iter()
-                .map(|v| format!("{v:e}")),
-            )?;
+            let row = [
+                s.t, q[0], q[1], dq[0], dq[1], r[0], r[1], s.tau[0], s.tau[1],
+            ];
+            for (k, v) in row.iter().enumerate() {
+                if k > 0 {
+                    out.write_all(b",")?;
+                }
+                out.write_all(number.format(*v).as_bytes())?;
+            }
+            out.write_all(b"\n")?;
         }
-        w.flush()?;
+        out.flush()?;
         Ok(())
     }
 
