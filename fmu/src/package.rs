@@ -57,14 +57,16 @@ pub fn controller_model(robot: &RobotParams) -> ControllerFmu {
     m
 }
 
-/// Where a model's shared library is in a cargo target directory (`lib<id>.so`), or in a
-/// directory of already renamed binaries (`<id>.so`).
+/// Where a model's shared library is in a cargo target directory (`lib<id>.so`, beside the
+/// executables where `cargo build` puts it, or in `deps/` where a build of the tests that
+/// depend on it leaves it), or in a directory of already renamed binaries (`<id>.so`).
 pub fn find_library(lib_dir: &Path, model_identifier: &str) -> Result<PathBuf, FmuError> {
-    for name in [
-        format!("lib{model_identifier}.so"),
-        format!("{model_identifier}.so"),
+    let cargo_name = format!("lib{model_identifier}.so");
+    for path in [
+        lib_dir.join(&cargo_name),
+        lib_dir.join(format!("{model_identifier}.so")),
+        lib_dir.join("deps").join(&cargo_name),
     ] {
-        let path = lib_dir.join(name);
         if path.is_file() {
             return Ok(path);
         }
