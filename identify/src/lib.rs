@@ -20,6 +20,7 @@
 #![forbid(unsafe_code)]
 
 pub mod error;
+pub mod evaluation;
 pub mod excite;
 pub mod filter;
 pub mod fit;
