@@ -1,0 +1,309 @@
+//! Running the matrix: every (class, robot) log written, fitted and scored, in parallel
+//! and reproducibly.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+use scara_models::RobotParams;
+
+use super::classes::{generate, true_values, ClassSpec, Experiment};
+use super::metrics::{noise_floor, summarise, ClassSummary, FitOutcome, LogOutcome};
+use crate::error::IdentifyError;
+use crate::fit::{identify, Estimate, FitSettings};
+use crate::refine::{refine, RefineSettings};
+
+/// Which fit a row of the matrix reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// `scara_identify::identify`, the separable fit.
+    Separable,
+    /// The separable fit refined by output error (`--refine`), with the experiment's
+    /// controller and gains.
+    Refined,
+}
+
+impl Method {
+    /// Name for tables and files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Separable => "separable",
+            Method::Refined => "refined",
+        }
+    }
+}
+
+/// What to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MatrixSettings {
+    /// The classes.
+    pub classes: Vec<ClassSpec>,
+    /// True robots per class (robot `k` is the same in every class).
+    pub robots: usize,
+    /// Seed of robots, trajectories and noise.
+    pub seed: u64,
+    /// Also refine, on the classes where the refinement can run
+    /// ([`ClassSpec::refinable`]).
+    pub refine: bool,
+    /// Settings of the separable fit (`threads` is the fit's own; the matrix runs logs in
+    /// parallel, so 1 is best).
+    pub fit: FitSettings,
+    /// Settings of the refinement; its controller is replaced by each class's.
+    pub refine_settings: RefineSettings,
+    /// Logs fitted at once (rayon threads).
+    pub threads: usize,
+}
+
+impl Default for MatrixSettings {
+    fn default() -> Self {
+        Self {
+            classes: super::classes::standard_classes(),
+            robots: 10,
+            seed: 1,
+            refine: true,
+            fit: FitSettings {
+                threads: 1,
+                ..FitSettings::default()
+            },
+            refine_settings: RefineSettings {
+                threads: 1,
+                ..RefineSettings::default()
+            },
+            threads: 2,
+        }
+    }
+}
+
+impl MatrixSettings {
+    fn validate(&self) -> Result<(), IdentifyError> {
+        let bad = |name: &str, reason: &str| IdentifyError::InvalidSetting {
+            name: name.to_owned(),
+            reason: reason.to_owned(),
+        };
+        if self.classes.is_empty() {
+            return Err(bad("classes", "at least one class needed"));
+        }
+        if self.robots == 0 {
+            return Err(bad("robots", "at least one robot per class needed"));
+        }
+        if self.threads == 0 {
+            return Err(bad("threads", "at least one"));
+        }
+        for (k, c) in self.classes.iter().enumerate() {
+            c.validate()?;
+            if self.classes[..k].iter().any(|o| o.name == c.name) {
+                return Err(bad("classes", &format!("{} is listed twice", c.name)));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The rows of one class and method.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClassRun {
+    /// The class.
+    pub class: ClassSpec,
+    /// The method.
+    pub method: Method,
+    /// One entry per robot, in robot order.
+    pub logs: Vec<LogOutcome>,
+    /// The class's statistics.
+    pub summary: ClassSummary,
+    /// Median over robots of each peak, per joint.
+    pub peaks: super::classes::MotionPeaks,
+}
+
+/// The whole matrix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MatrixResult {
+    /// Robots per class.
+    pub robots: usize,
+    /// The seed.
+    pub seed: u64,
+    /// Rows, class by class in the settings' order, the separable row before the refined.
+    pub runs: Vec<ClassRun>,
+    /// Wall time of the whole run (s).
+    pub seconds: f64,
+}
+
+/// What one (class, robot) job returned.
+struct JobResult {
+    separable: LogOutcome,
+    refined: Option<LogOutcome>,
+    peaks: Option<super::classes::MotionPeaks>,
+}
+
+fn fit_outcome(
+    experiment: &Experiment,
+    truth: &[Option<f64>; crate::fit::NP],
+    settings: &MatrixSettings,
+    refine_too: bool,
+) -> (
+    Result<FitOutcome, String>,
+    Option<Result<FitOutcome, String>>,
+) {
+    let robot = RobotParams::default();
+    let logs = std::slice::from_ref(&experiment.log);
+    let floor = match noise_floor(
+        experiment.class.logging.torque_noise,
+        experiment.class.logging.rate,
+        &settings.fit,
+    ) {
+        Ok(f) => f,
+        Err(e) => return (Err(e.to_string()), None),
+    };
+    let start = Instant::now();
+    let fitted = identify(logs, None, &robot, &settings.fit, &|_, _| {});
+    let separable_seconds = start.elapsed().as_secs_f64();
+    let (report, data) = match fitted {
+        Ok((report, data, _)) => (report, data),
+        Err(e) => {
+            let refined = refine_too.then(|| Err(format!("no separable fit: {e}")));
+            return (Err(e.to_string()), refined);
+        }
+    };
+    // The residual at the truth through the same preprocessing, where the truth is
+    // complete in the fit's terms.
+    let rms_at_truth = truth.iter().all(Option::is_some).then(|| {
+        let mut t = experiment.truth;
+        t.friction.gaussian = robot.friction.gaussian;
+        data.residual_rms(&Estimate::of(&t))
+    });
+    let separable = FitOutcome {
+        status: report.status.name(),
+        seconds: separable_seconds,
+        parameters: report.parameters.clone(),
+        rms: report.rms,
+        rms_at_truth,
+        floor,
+        refine_iterations: None,
+    };
+    let refined = refine_too.then(|| {
+        let refine_settings = RefineSettings {
+            controller: experiment.class.controller.law(),
+            ..settings.refine_settings.clone()
+        };
+        let start = Instant::now();
+        let result = refine(logs, &robot, &report, &refine_settings, &|_, _| {});
+        let seconds = separable_seconds + start.elapsed().as_secs_f64();
+        result
+            .map(|r| FitOutcome {
+                status: r.status.name(),
+                refine_iterations: r.refinement.as_ref().map(|x| x.iterations),
+                seconds,
+                rms: data.residual_rms(&r.estimate),
+                parameters: r.parameters,
+                rms_at_truth,
+                floor,
+            })
+            .map_err(|e| e.to_string())
+    });
+    (Ok(separable), refined)
+}
+
+fn job(class: &ClassSpec, robot: usize, settings: &MatrixSettings) -> JobResult {
+    let refine_too = settings.refine && class.refinable();
+    let experiment = match generate(class, robot, settings.seed) {
+        Ok(e) => e,
+        Err(e) => {
+            let outcome = |why: String| LogOutcome {
+                robot,
+                file: super::classes::log_name(class, robot),
+                truth: [None; crate::fit::NP],
+                fit: Err(why),
+            };
+            let why = format!("log not written: {e}");
+            return JobResult {
+                separable: outcome(why.clone()),
+                refined: refine_too.then(|| outcome(why)),
+                peaks: None,
+            };
+        }
+    };
+    let truth = true_values(&experiment.truth, &class.mismatch);
+    let (separable, refined) = fit_outcome(&experiment, &truth, settings, refine_too);
+    let outcome = |fit| LogOutcome {
+        robot,
+        file: experiment.log.file.clone(),
+        truth,
+        fit,
+    };
+    JobResult {
+        separable: outcome(separable),
+        refined: refined.map(outcome),
+        peaks: Some(experiment.peaks),
+    }
+}
+
+/// Run the matrix. `progress` is told the name of each log when its job ends (from the
+/// worker threads). The result is the same for the same settings, whatever the number of
+/// threads (every random draw is seeded by class, robot and purpose); only the wall
+/// times differ.
+pub fn run_matrix(
+    settings: &MatrixSettings,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<MatrixResult, IdentifyError> {
+    settings.validate()?;
+    let start = Instant::now();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(settings.threads)
+        .build()
+        .map_err(|e| IdentifyError::InvalidSetting {
+            name: "threads".to_owned(),
+            reason: e.to_string(),
+        })?;
+    let jobs: Vec<(usize, usize)> = (0..settings.classes.len())
+        .flat_map(|c| (0..settings.robots).map(move |r| (c, r)))
+        .collect();
+    let results: Vec<JobResult> = pool.install(|| {
+        jobs.par_iter()
+            .map(|&(c, r)| {
+                let class = &settings.classes[c];
+                let result = job(class, r, settings);
+                progress(&super::classes::log_name(class, r));
+                result
+            })
+            .collect()
+    });
+    let mut runs = Vec::new();
+    for (c, class) in settings.classes.iter().enumerate() {
+        let of_class = &results[c * settings.robots..(c + 1) * settings.robots];
+        let peaks: Vec<_> = of_class.iter().filter_map(|j| j.peaks).collect();
+        let median = |f: &dyn Fn(&super::classes::MotionPeaks) -> [f64; 2]| {
+            [0, 1].map(|i| {
+                super::metrics::quantile(&peaks.iter().map(|p| f(p)[i]).collect::<Vec<_>>(), 0.5)
+            })
+        };
+        let peaks = super::classes::MotionPeaks {
+            velocity: median(&|p| p.velocity),
+            acceleration: median(&|p| p.acceleration),
+            reference_velocity: median(&|p| p.reference_velocity),
+            reference_acceleration: median(&|p| p.reference_acceleration),
+        };
+        let separable: Vec<LogOutcome> = of_class.iter().map(|j| j.separable.clone()).collect();
+        runs.push(ClassRun {
+            class: *class,
+            method: Method::Separable,
+            summary: summarise(&separable),
+            logs: separable,
+            peaks,
+        });
+        if settings.refine && class.refinable() {
+            let refined: Vec<LogOutcome> =
+                of_class.iter().filter_map(|j| j.refined.clone()).collect();
+            runs.push(ClassRun {
+                class: *class,
+                method: Method::Refined,
+                summary: summarise(&refined),
+                logs: refined,
+                peaks,
+            });
+        }
+    }
+    Ok(MatrixResult {
+        robots: settings.robots,
+        seed: settings.seed,
+        runs,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
