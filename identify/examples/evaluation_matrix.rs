@@ -1,0 +1,118 @@
+//! The evaluation matrix of issue 8, item 1:
+//!
+//! ```text
+//! cargo run --release -p scara-identify --example evaluation_matrix -- --robots 10 --out DIR
+//! ```
+//!
+//! writes `DIR/matrix.md` (the tables, also printed) and `DIR/matrix.csv` (one row per
+//! log and parameter). Options: `--robots N` (true robots per class, default 10),
+//! `--classes a,b,...` (default: all; `--list` shows them), `--seed S` (default 1),
+//! `--threads N` (logs fitted at once, default 2), `--no-refine`.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use scara_identify::evaluation::{render, run_matrix, standard_classes, MatrixSettings};
+use scara_identify::IdentifyError;
+
+fn bad(name: &str, reason: impl Into<String>) -> IdentifyError {
+    IdentifyError::InvalidSetting {
+        name: name.to_owned(),
+        reason: reason.into(),
+    }
+}
+
+fn parse<T: std::str::FromStr>(name: &str, value: Option<String>) -> Result<T, IdentifyError> {
+    let v = value.ok_or_else(|| bad(name, "needs a value"))?;
+    v.parse()
+        .map_err(|_| bad(name, format!("{v:?} is not a valid value")))
+}
+
+fn main() -> Result<(), IdentifyError> {
+    let mut settings = MatrixSettings::default();
+    let mut out: Option<PathBuf> = None;
+    let mut args = std::env::args().skip(1);
+    while let Some(arg) = args.next() {
+        match arg.as_str() {
+            "--robots" => settings.robots = parse("--robots", args.next())?,
+            "--seed" => settings.seed = parse("--seed", args.next())?,
+            "--threads" => settings.threads = parse("--threads", args.next())?,
+            "--out" => out = Some(parse("--out", args.next())?),
+            "--no-refine" => settings.refine = false,
+            "--classes" => {
+                let list: String = parse("--classes", args.next())?;
+                let all = standard_classes();
+                settings.classes = list
+                    .split(',')
+                    .map(str::trim)
+                    .filter(|s| !s.is_empty())
+                    .map(|name| {
+                        all.iter().find(|c| c.name == name).copied().ok_or_else(|| {
+                            bad("--classes", format!("no class {name:?} (see --list)"))
+                        })
+                    })
+                    .collect::<Result<_, _>>()?;
+            }
+            "--list" => {
+                for c in standard_classes() {
+                    println!(
+                        "{:16} {}, {}, {} Hz, 2^{} counts, σ {} N·m, qd {}, {} s, mismatch: {}",
+                        c.name,
+                        c.controller.label(),
+                        c.trajectory.label(),
+                        c.logging.rate,
+                        c.logging.encoder_bits,
+                        c.logging.torque_noise,
+                        c.logging.reference_columns,
+                        c.logging.duration,
+                        c.mismatch.label()
+                    );
+                }
+                return Ok(());
+            }
+            other => {
+                return Err(bad(
+                    other,
+                    "unknown option (--robots, --classes, --seed, --threads, --out, --no-refine, --list)",
+                ))
+            }
+        }
+    }
+    let jobs = settings.classes.len() * settings.robots;
+    let done = AtomicUsize::new(0);
+    let result = run_matrix(&settings, &|name| {
+        let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+        eprintln!("[{k}/{jobs}] {name}");
+    })?;
+    let mut command = format!(
+        "cargo run --release -p scara-identify --example evaluation_matrix -- --robots {} --seed {}",
+        settings.robots, settings.seed
+    );
+    if settings.classes != standard_classes() {
+        let names: Vec<&str> = settings.classes.iter().map(|c| c.name).collect();
+        command += &format!(" --classes {}", names.join(","));
+    }
+    if !settings.refine {
+        command += " --no-refine";
+    }
+    if let Some(dir) = &out {
+        command += &format!(" --out {}", dir.display());
+    }
+    let table = render::markdown(&result, &command);
+    println!("{table}");
+    if let Some(dir) = out {
+        std::fs::create_dir_all(&dir).map_err(|e| IdentifyError::Io {
+            file: dir.display().to_string(),
+            message: e.to_string(),
+        })?;
+        for (name, text) in [("matrix.md", table), ("matrix.csv", render::csv(&result))] {
+            let path = dir.join(name);
+            std::fs::write(&path, text).map_err(|e| IdentifyError::Io {
+                file: path.display().to_string(),
+                message: e.to_string(),
+            })?;
+        }
+        eprintln!("wrote {}/matrix.md and matrix.csv", dir.display());
+    }
+    Ok(())
+}
