@@ -11,6 +11,9 @@ use crate::fit::PARAM_NAMES;
 fn percent(x: f64) -> String {
     if x.is_nan() {
         "—".to_owned()
+    } else if x >= 100.0 {
+        // Runaway estimates (an unbounded l, say) would print hundreds of digits.
+        format!("{:.0e}", 100.0 * x)
     } else if x >= 10.0 {
         format!("{:.0}", 100.0 * x)
     } else if x >= 0.1 {
@@ -138,6 +141,32 @@ fn accuracy_table(out: &mut String, runs: &[&ClassRun]) {
     }
 }
 
+fn coverage_table(out: &mut String, runs: &[&ClassRun]) {
+    let _ = writeln!(out, "| class | method | {} |", PARAM_NAMES.join(" | "));
+    let _ = writeln!(out, "|---|---|{}", "---|".repeat(PARAM_NAMES.len()));
+    for run in runs {
+        let cells: Vec<String> = run
+            .summary
+            .parameters
+            .iter()
+            .map(|p| {
+                if p.unflagged == 0 {
+                    "—".to_owned()
+                } else {
+                    format!("{}/{}", p.covered, p.unflagged)
+                }
+            })
+            .collect();
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} |",
+            run.class.name,
+            run.method.name(),
+            cells.join(" | ")
+        );
+    }
+}
+
 fn flag_table(out: &mut String, runs: &[&ClassRun]) {
     let _ = writeln!(
         out,
@@ -251,6 +280,11 @@ pub fn markdown(result: &MatrixResult, command: &str) -> String {
             "\n|relative error| per parameter, median / 90th percentile over the class's logs (%):\n"
         );
         accuracy_table(&mut out, &runs);
+        let _ = writeln!(
+            out,
+            "\nLogs whose 95 % interval contains the truth, of the unflagged estimates:\n"
+        );
+        coverage_table(&mut out, &runs);
         let _ = writeln!(out);
         flag_table(&mut out, &runs);
         let _ = writeln!(out);
@@ -275,7 +309,8 @@ pub fn markdown(result: &MatrixResult, command: &str) -> String {
          σ-floor: the RMS that the class's white torque noise leaves after the fit's torque \
          preprocessing (half-sample hold average, 8 Hz zero-phase filter); quantisation is not in \
          it. \"At truth\": the same log's filtered-torque residual at the true parameters. \
-         Percentiles interpolate linearly between order statistics."
+         Percentiles interpolate linearly between order statistics. Fit times are wall times \
+         with two logs fitted at once on the machine that ran the matrix."
     );
     out
 }
