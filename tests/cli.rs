@@ -429,6 +429,17 @@ fn reproduce_writes_report_and_figures() {
     assert!(
         report.matches("**Agrees.**").count() + report.matches("**Does not agree.**").count() >= 8
     );
+    // One per claim: the step's two, the sinusoid's, one per payload, the payload growth,
+    // Table 3's ordering in each form, and ρ.
+    assert_eq!(
+        report.matches("**Agrees.**").count() + report.matches("**Does not agree.**").count(),
+        10
+    );
+    // The set-up states the gains of the laws that ran.
+    assert!(
+        report.contains("PID Kp = [120, 95], Ki = [0.1, 0.1], Kd = [20, 22]; MPD and NRC S = diag(1, 1), P = diag(260, 195), D = diag(37, 25); NRC ρ = 2, γ = 1.55, ε = 1.5."),
+        "gains"
+    );
     let pngs: Vec<_> = fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -442,6 +453,31 @@ fn reproduce_writes_report_and_figures() {
             fs::metadata(&p).unwrap().len() > 10_000,
             "{name} is a real figure"
         );
+    }
+}
+
+#[test]
+fn reproduce_states_the_robot_it_ran() {
+    let dir = scratch("reproduce-robot");
+    let robot = dir.join("robot.toml");
+    fs::write(&robot, "m4 = 3.2\n[friction]\ngaussian = \"printed\"\n").unwrap();
+    let out = dir.join("out");
+    let o = scara(&[
+        "reproduce",
+        "--out",
+        out.to_str().unwrap(),
+        "--robot",
+        robot.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = fs::read_to_string(out.join("report.md")).unwrap();
+    for needle in [
+        "- Plant: the given robot (m1 = 0.5, m2 = 0.5, m4 = 3.2 kg)",
+        "in the printed form (section 4 says why and shows the other)",
+        "| joint | compensation | hardware | simulation, printed form | simulation, odd form |",
+        "| printed | ",
+    ] {
+        assert!(report.contains(needle), "report lacks {needle:?}");
     }
 }
 

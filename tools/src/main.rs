@@ -3,6 +3,7 @@
 mod demo;
 mod fmu_cmd;
 mod identify_cmd;
+mod markdown;
 mod output;
 mod plot;
 mod reproduce;
