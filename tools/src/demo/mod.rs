@@ -1,27 +1,33 @@
 //! `scara demo`: the whole workflow on a built-in robot that differs from the paper's.
 //! Synthesize experiment logs from it, identify its friction and masses, package FMUs with
-//! the fitted parameters, run the NRC closed loop through those FMUs, and write one report.
+//! the fitted parameters, run the NRC closed loop through those FMUs, and write one report:
+//! the runs here, what they show in [`findings`], the Markdown in [`render`].
 
-use std::fmt::Write as _;
+mod findings;
+mod render;
+
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::{Args, FromArgMatches};
 use scara_fmu::import::{FmuArchive, Slave};
-use scara_identify::demo_truth;
+use scara_identify::{demo_truth, SynthSettings};
 use scara_models::{
     ControlLawKind, FittedParams, FrictionModel, Reference, ReferenceSignal, RobotParams, Sinusoid,
-    TrackingMetrics, Trajectory,
+    Trajectory,
 };
 
 use crate::output::Outputs;
 use crate::plot::{self, Panel, Series};
-use crate::scenario::{last_half, Scenario};
+use crate::scenario::Scenario;
 use crate::{fmu_cmd, identify_cmd};
+use findings::{DemoFindings, Settings};
 
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 /// Communication step of the FMU closed loop, equal to the control period (s).
 const STEP: f64 = 1e-3;
+/// The controller of the closed loops the demo compares (the controller FMU's default).
+const LAW: ControlLawKind = ControlLawKind::Nrc;
 
 /// Options of `scara demo`.
 #[derive(Debug, clap::Args)]
@@ -73,7 +79,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     println!("1/4 synthesizing experiment logs");
     let seed = args.seed.to_string();
     let log_duration = args.log_duration.to_string();
-    identify_cmd::run_synth(&options(
+    let synth: identify_cmd::SynthArgs = options(
         "synth",
         &[
             "--out",
@@ -83,7 +89,8 @@ pub fn run(args: &DemoArgs) -> Result<()> {
             "--duration",
             &log_duration,
         ],
-    )?)?;
+    )?;
+    identify_cmd::run_synth(&synth)?;
 
     println!("2/4 identifying friction and masses");
     identify_cmd::run_identify(&options(
@@ -117,7 +124,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let sine = || ReferenceSignal::Sinusoid(Sinusoid::default());
     let nrc = |nominal: RobotParams, plant: RobotParams| {
         let mut s = Scenario::paper(
-            ControlLawKind::Nrc,
+            LAW,
             sine(),
             FrictionModel::StribeckGaussian,
             0.0,
@@ -135,10 +142,25 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         through_fmus,
     };
 
-    let figure = args.out.join("demo_tracking.png");
+    // `scara synth` closes its loops with these; the demo runs it with their defaults.
+    let synth_defaults = SynthSettings::default();
+    let settings = Settings {
+        out: args.out.clone(),
+        seed: args.seed,
+        log_duration: args.log_duration,
+        duration: args.duration,
+        log_controller: synth_defaults.controller,
+        log_rate: 1.0 / synth_defaults.steps.control_period,
+        encoder_counts: synth.encoder_counts,
+        torque_noise: synth.torque_noise,
+        law: LAW,
+        communication_step: STEP,
+    };
+    let findings = DemoFindings::new(settings, &truth, &fitted_robot, &fitted, &runs)?;
+
     let outputs = Outputs::new();
-    plot_runs(&outputs, &figure, &runs)?;
-    let report = report(args, &truth, &fitted_robot, &fitted, &runs)?;
+    plot_runs(&outputs, &args.out.join(render::FIGURE), &runs)?;
+    let report = render::report(&findings);
     let report_path = args.out.join("report.md");
     outputs.stage_bytes(&report_path, report.as_bytes())?;
     outputs.commit()?;
@@ -236,18 +258,6 @@ fn fmu_closed_loop(dir: &Path, duration: f64) -> Result<Vec<FmuRow>> {
     Ok(rows)
 }
 
-fn metrics(run: &Trajectory, duration: f64) -> Result<TrackingMetrics> {
-    let (t, e1, e2) = (run.times(), run.errors(0), run.errors(1));
-    Ok(TrackingMetrics::new(&t, [&e1, &e2], last_half(duration))?)
-}
-
-fn fmu_metrics(rows: &[FmuRow], duration: f64) -> Result<TrackingMetrics> {
-    let t: Vec<f64> = rows.iter().map(|r| r.t).collect();
-    let e = |i: usize| rows.iter().map(|r| r.q[i] - r.qd[i]).collect::<Vec<_>>();
-    let (e1, e2) = (e(0), e(1));
-    Ok(TrackingMetrics::new(&t, [&e1, &e2], last_half(duration))?)
-}
-
 /// The figure leaves out the first second: the initial error of 0.1 rad would hide the
 /// differences between the runs.
 const PLOT_FROM: f64 = 1.0;
@@ -285,159 +295,4 @@ fn plot_runs(out: &Outputs, path: &Path, runs: &Runs) -> Result<()> {
         })
         .collect();
     plot::panels(out, path, &panels)
-}
-
-fn report(
-    args: &DemoArgs,
-    truth: &RobotParams,
-    fitted_robot: &RobotParams,
-    fitted: &FittedParams,
-    runs: &Runs,
-) -> Result<String> {
-    let mut out = String::new();
-    let paper = RobotParams::default();
-    let _ = writeln!(out, "# scara demo: identify a robot, then run it as FMUs\n");
-    let _ = writeln!(
-        out,
-        "Written by `scara demo --out {} --seed {} --log-duration {} --duration {}`. The \
-         \"true\" robot is built in: the paper's Table 1 geometry with masses and every \
-         friction parameter moved by 10–30 %. Nothing below was tuned to it.\n",
-        args.out.display(),
-        args.seed,
-        args.log_duration,
-        args.duration
-    );
-    let _ = writeln!(out, "## 1. Experiment logs\n");
-    let _ = writeln!(
-        out,
-        "`logs/train.csv` and `logs/validate.csv`: {} s closed-loop runs of the true robot \
-         under PID on two Fourier excitations, logged at 1 kHz with 2^17-count encoders and \
-         σ = 0.005 N·m torque noise (`scara synth`); `logs/truth.toml` holds the truth.\n",
-        args.log_duration
-    );
-    let _ = writeln!(out, "## 2. Identified parameters\n");
-    let _ = writeln!(
-        out,
-        "From `scara identify` (full statistics, intervals and plots in \
-         [`identify/report.md`](identify/report.md)); `fitted.toml` is the result.\n"
-    );
-    let _ = writeln!(
-        out,
-        "| parameter | paper's nominal | true | fitted | error of fit |"
-    );
-    let _ = writeln!(out, "|---|---|---|---|---|");
-    let f = |r: &RobotParams| {
-        let fr = &r.friction;
-        [
-            r.m1, r.m2, r.m4, fr.fc1, fr.fc2, fr.fs1, fr.fs2, fr.fv1, fr.fv2, fr.ws, fr.d, fr.c,
-            fr.l,
-        ]
-    };
-    let names = [
-        "m1", "m2", "m4", "fc1", "fc2", "fs1", "fs2", "fv1", "fv2", "ws", "d", "c", "l",
-    ];
-    let (p, t, x) = (f(&paper), f(truth), f(fitted_robot));
-    for k in 0..names.len() {
-        let _ = writeln!(
-            out,
-            "| {} | {:.4} | {:.4} | {:.4} | {:+.1} % |",
-            names[k],
-            p[k],
-            t[k],
-            x[k],
-            100.0 * (x[k] - t[k]) / t[k]
-        );
-    }
-    if let Some(status) = fitted.fit.as_ref().and_then(|f| f.get("status")) {
-        let _ = writeln!(out, "\nFit status: {status}.");
-    }
-    let _ = writeln!(out, "\n## 3. FMUs\n");
-    let _ = writeln!(
-        out,
-        "`fmu/ScaraPlant.fmu`, `fmu/ScaraController.fmu`, `fmu/ScaraReference.fmu` and \
-         `fmu/ScaraClosedLoop.ssp` (`scara fmu --params fitted.toml`): the fitted values are \
-         the start values of the plant's parameters and of the controller's nominal model.\n"
-    );
-    let _ = writeln!(out, "## 4. The closed loop through the FMUs\n");
-    let max_diff = runs
-        .through_fmus
-        .iter()
-        .zip(&runs.twin_in_process.samples)
-        .map(|(r, s)| (r.q[0] - s.x[0]).abs().max((r.q[1] - s.x[1]).abs()))
-        .fold(0.0, f64::max);
-    let max_tau_diff = runs
-        .through_fmus
-        .iter()
-        .zip(&runs.twin_in_process.samples)
-        .map(|(r, s)| (r.tau[0] - s.tau[0]).abs().max((r.tau[1] - s.tau[1]).abs()))
-        .fold(0.0, f64::max);
-    let _ = writeln!(
-        out,
-        "The three FMUs were loaded from their archives and stepped through their C \
-         interface (reference → controller ⇄ plant, {STEP} s communication step) for {} s \
-         of the paper's sinusoid under NRC. The same loop run in process (`scara simulate` \
-         with `--params fitted.toml`) differs from it by at most {max_diff:.2e} rad in the \
-         angles and {max_tau_diff:.2e} N·m in the torques.\n",
-        args.duration
-    );
-    let window = last_half(args.duration);
-    let _ = writeln!(
-        out,
-        "NRC tracking over t ∈ [{}, {}] s, degrees:\n",
-        window.start, window.end
-    );
-    let _ = writeln!(
-        out,
-        "| run | RMSE joint 1 | RMSE joint 2 | MAXE joint 1 | MAXE joint 2 |"
-    );
-    let _ = writeln!(out, "|---|---|---|---|---|");
-    let rows = [
-        (
-            "FMUs: fitted plant, controller with fitted model",
-            fmu_metrics(&runs.through_fmus, args.duration)?,
-        ),
-        (
-            "true robot, controller with fitted model",
-            metrics(&runs.truth_fitted, args.duration)?,
-        ),
-        (
-            "true robot, controller with the paper's model",
-            metrics(&runs.truth_paper, args.duration)?,
-        ),
-    ];
-    for (name, m) in &rows {
-        let _ = writeln!(
-            out,
-            "| {name} | {:.5} | {:.5} | {:.5} | {:.5} |",
-            m.rmse_deg[0], m.rmse_deg[1], m.maxe_deg[0], m.maxe_deg[1]
-        );
-    }
-    let (fit, nominal) = (&rows[1].1, &rows[2].1);
-    let better = (0..2).all(|i| fit.rmse_deg[i] < nominal.rmse_deg[i]);
-    let _ = writeln!(
-        out,
-        "\nOn the true robot, the controller with the identified model tracks {} than with \
-         the paper's nominal model (RMSE {:.5} / {:.5}° against {:.5} / {:.5}°).",
-        if better { "better" } else { "not better" },
-        fit.rmse_deg[0],
-        fit.rmse_deg[1],
-        nominal.rmse_deg[0],
-        nominal.rmse_deg[1]
-    );
-    let twin_gap = runs
-        .twin_in_process
-        .samples
-        .iter()
-        .zip(&runs.truth_fitted.samples)
-        .map(|(a, b)| (a.x[0] - b.x[0]).abs().max((a.x[1] - b.x[1]).abs()))
-        .fold(0.0, f64::max);
-    let _ = writeln!(
-        out,
-        "The FMU plant, as a digital twin of the true robot under the same controller, \
-         predicts its angles to within {:.2e} rad ({:.4}°) over the run.\n",
-        twin_gap,
-        twin_gap * DEG
-    );
-    let _ = writeln!(out, "![tracking error](demo_tracking.png)");
-    Ok(out)
 }
