@@ -1,7 +1,12 @@
 //! PNG figures with plotters.
+//!
+//! The text is drawn with DejaVu Sans compiled into the program (plotters' `ab_glyph`
+//! renderer, the font from the `dejavu` crate, under the Bitstream Vera / DejaVu licence):
+//! no fontconfig or freetype, and the same figures on every machine.
 
 use std::ops::Range;
 use std::path::Path;
+use std::sync::OnceLock;
 
 use anyhow::{anyhow, Result};
 use plotters::prelude::*;
@@ -64,8 +69,29 @@ fn range_of(series: &[Series], pick: impl Fn(&(f64, f64)) -> f64) -> Range<f64> 
     (lo - pad)..(hi + pad)
 }
 
+/// The family every text of the figures asks for: plotters' default for axis labels and
+/// legends too.
+const FONT_FAMILY: &str = "sans-serif";
+
+/// Make the embedded font the one plotters draws [`FONT_FAMILY`] with; once per process.
+fn register_font() -> Result<()> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, dejavu::sans::regular())
+            .is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(anyhow!(
+            "the embedded font DejaVu Sans is not a valid TrueType font"
+        ))
+    }
+}
+
 /// Draw `panels` stacked vertically into a PNG at `path`, staged in `out`.
 pub fn panels(out: &Outputs, path: &Path, panels: &[Panel]) -> Result<()> {
+    register_font()?;
     out.stage(path, |temp| {
         let height = 360 * panels.len() as u32;
         let root = BitMapBackend::new(temp, (1100, height)).into_drawing_area();
@@ -88,7 +114,10 @@ fn draw_panel<DB: DrawingBackend>(
     let x = range_of(&panel.series, |p| p.0);
     let y = range_of(&panel.series, |p| p.1);
     let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, ("sans-serif", 20))
+        // Even sizes in whole pixels: plotters' ab_glyph renderer places each glyph at
+        // `(size/2 + top) as i32`, which shifts tall glyphs off the baseline by a pixel
+        // when size/2 is fractional (a raised decimal point in "6.0").
+        .caption(&panel.title, (FONT_FAMILY, 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(80)
@@ -146,4 +175,39 @@ pub fn error_and_torque(out: &Outputs, path: &Path, title: &str, run: &Trajector
             .collect(),
     };
     panels(out, path, &[errors, torques])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Dark pixels of `text` drawn at `px` on a white 400×60 canvas.
+    fn ink(text: &str, px: u32) -> usize {
+        register_font().unwrap();
+        let (w, h) = (400u32, 60u32);
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            root.draw(&Text::new(text, (10, 10), (FONT_FAMILY, px)))
+                .unwrap();
+            root.present().unwrap();
+        }
+        buf.chunks(3).filter(|p| p[0] < 128).count()
+    }
+
+    #[test]
+    fn text_is_drawn_with_the_embedded_font() {
+        let (small, large) = (ink("e (deg) 6.0", 12), ink("e (deg) 6.0", 20));
+        assert!(small > 50, "{small} dark pixels");
+        assert!(
+            large > 2 * small,
+            "larger text, more ink: {large} against {small}"
+        );
+        assert_eq!(ink("", 20), 0);
+        // Layout is measured with the same font.
+        let (w, _) = FontDesc::from((FONT_FAMILY, 20.0))
+            .box_size("NRC tracking error")
+            .unwrap();
+        assert!((120..260).contains(&w), "width {w} px");
+    }
 }
