@@ -2,12 +2,14 @@
 
 use thiserror::Error;
 
+use crate::ranges::{short, with_unit, Unit};
+
 /// What can go wrong when building or running a model: bad parameters, bad files, bad
 /// settings. A simulation that runs is never an error, whatever it shows.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ModelError {
     /// A parameter has a value the model cannot use.
-    #[error("{name} = {value}: {reason}")]
+    #[error("{name} = {}: {reason}", short(*value))]
     InvalidParameter {
         /// The parameter's name as in `MODEL.md`.
         name: String,
@@ -15,6 +17,20 @@ pub enum ModelError {
         value: f64,
         /// Why it is rejected.
         reason: String,
+    },
+    /// A parameter or signal outside its range ([`crate::ranges`]).
+    #[error("{name} = {} is outside its range [{}, {}]{}", with_unit(*value, *unit), short(*min), short(*max), unit.suffix())]
+    OutOfRange {
+        /// The parameter's name.
+        name: String,
+        /// The rejected value.
+        value: f64,
+        /// Smallest allowed value.
+        min: f64,
+        /// Largest allowed value.
+        max: f64,
+        /// Unit of the value and the bounds.
+        unit: Unit,
     },
     /// A parameter error found in a file.
     #[error("{file}: {source}")]

@@ -4,7 +4,9 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
+use crate::error::ModelError;
 use crate::params::FrictionParams;
+use crate::ranges::{Range, Unit};
 
 /// Which friction law acts (in the plant) or is compensated (in a controller).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -184,7 +186,37 @@ fn ramp_sign(x: f64) -> f64 {
     }
 }
 
+/// The range of each scale of [`SignFunction::Smooth`] ([`SignFunction::RANGES`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SignRanges {
+    /// ε (rad/s), reported as `sign_epsilon`.
+    pub epsilon: Range,
+    /// ε_a (rad/s²), reported as `sign_accel_epsilon`.
+    pub accel_epsilon: Range,
+}
+
 impl SignFunction {
+    /// The range of the smooth sign's scales: ε from 1e-9 to 100 rad/s, ε_a from 1e-9 to
+    /// 1e4 rad/s². (A small ε makes the friction stiff; the plant then needs small steps,
+    /// and a step that diverges is reported, not returned.)
+    pub const RANGES: SignRanges = SignRanges {
+        epsilon: Range::new("sign_epsilon", 1e-9, 100.0, Unit::RadPerS),
+        accel_epsilon: Range::new("sign_accel_epsilon", 1e-9, 1e4, Unit::RadPerS2),
+    };
+
+    /// Check the smooth sign's scales against [`SignFunction::RANGES`].
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if let SignFunction::Smooth {
+            epsilon,
+            accel_epsilon,
+        } = *self
+        {
+            Self::RANGES.epsilon.check(epsilon)?;
+            Self::RANGES.accel_epsilon.check(accel_epsilon)?;
+        }
+        Ok(())
+    }
+
     /// The sign of velocity `v` (rad/s) under this policy.
     #[inline]
     pub fn of(self, v: f64) -> f64 {
@@ -255,12 +287,16 @@ pub fn gauss(r2: f64) -> f64 {
 }
 
 /// The Gaussian `G = exp(−(v/v_i)²)` of (17), `v_i = a ωs (d sgn(a) + c sgn(v))`, from
-/// `v²`, `|a|` and `a sgn(v)`; 0 where `v_i = 0` (in particular where `a = 0`).
+/// `v²`, `|a|` and `a sgn(v)`; 0 where `v_i = 0` (in particular where `a = 0`), 1 where
+/// `v = 0` and `v_i ≠ 0` (also where `v_i²` underflows to 0, which `v²/v_i²` would turn
+/// into 0/0 = NaN: a tiny acceleration at rest, `a = 1e-300`).
 #[inline]
 fn reversal_gauss(ws: f64, d: f64, c: f64, v2: f64, abs_a: f64, a_sgn_v: f64) -> f64 {
     let vi = ws * (d * abs_a + c * a_sgn_v);
     if vi == 0.0 {
         0.0
+    } else if v2 == 0.0 {
+        1.0
     } else {
         gauss(v2 / (vi * vi))
     }
@@ -507,6 +543,32 @@ mod tests {
                 accel_epsilon: DEFAULT_ACCEL_EPSILON
             }
         );
+    }
+
+    #[test]
+    fn the_gaussian_term_is_finite_at_rest_under_a_vanishing_acceleration() {
+        // v = 0 with a = 1e-300: v_i² underflows to 0, and v²/v_i² would be 0/0.
+        let p = FrictionParams::default();
+        for sign in [SignFunction::Exact, SignFunction::default()] {
+            for a in [5e-324, -1e-300, 1e-160, 0.0] {
+                for form in GaussianForm::ALL {
+                    let p = FrictionParams {
+                        gaussian: form,
+                        ..p
+                    };
+                    let f = joint_friction(FrictionModel::StribeckGaussian, &p, 0, sign, 0.0, a);
+                    assert!(f.is_finite(), "{sign:?} {form:?} a {a}: {f}");
+                    let (pc, ps) = FrictionSample::new(form, sign, 0.0, a).columns(
+                        p.ws,
+                        p.d,
+                        p.c,
+                        p.l,
+                        1.0 / (p.ws * p.ws),
+                    );
+                    assert!(pc.is_finite() && ps.is_finite());
+                }
+            }
+        }
     }
 
     #[test]

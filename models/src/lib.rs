@@ -27,6 +27,7 @@ pub mod friction;
 pub mod metrics;
 pub mod params;
 pub mod plant;
+pub mod ranges;
 pub mod reference;
 pub mod sim;
 #[cfg(test)]
@@ -43,6 +44,7 @@ pub use friction::{FrictionModel, GaussianForm, SignFunction};
 pub use metrics::{TrackingMetrics, Window};
 pub use params::{FittedParams, FrictionParams, RobotParams};
 pub use plant::{state, MassUncertainty, Plant, State};
+pub use ranges::{Range, Unit};
 pub use reference::{
     FourierSeries, Reference, ReferenceSample, ReferenceSignal, Sinusoid, Step, TabulatedTrajectory,
 };

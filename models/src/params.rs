@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ModelError;
 use crate::friction::GaussianForm;
+use crate::ranges::{Range, Unit};
 
 /// Geometry, masses and friction of the arm: everything the plant needs.
 ///
@@ -113,22 +114,76 @@ impl FrictionParams {
         [self.fv1, self.fv2][i]
     }
 
-    fn validate(&self) -> Result<(), ModelError> {
-        for (name, value) in [
-            ("fc1", self.fc1),
-            ("fc2", self.fc2),
-            ("fs1", self.fs1),
-            ("fs2", self.fs2),
-            ("fv1", self.fv1),
-            ("fv2", self.fv2),
-            ("d", self.d),
-            ("c", self.c),
-            ("l", self.l),
+    /// Check every field against [`FrictionParams::RANGES`]; the error names the field.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let r = &Self::RANGES;
+        for (range, value) in [
+            (r.fc1, self.fc1),
+            (r.fc2, self.fc2),
+            (r.fs1, self.fs1),
+            (r.fs2, self.fs2),
+            (r.fv1, self.fv1),
+            (r.fv2, self.fv2),
+            (r.d, self.d),
+            (r.c, self.c),
+            (r.l, self.l),
+            (r.ws, self.ws),
         ] {
-            require(name, value, value >= 0.0, "must be zero or positive")?;
+            range.check(value)?;
         }
-        require("ws", self.ws, self.ws > 0.0, "must be positive")
+        Ok(())
     }
+
+    /// The range of every field. Friction torques up to 10 kN·m; the Stribeck velocity
+    /// from 1e-6 rad/s (the identification's search reaches 6e-6) to 1000 rad/s; `d`, `c`
+    /// (s²/rad, the paper's 1.16 and 2.08) up to 1e4; `l` (dimensionless, the paper's
+    /// 0.18) up to 100.
+    pub const RANGES: FrictionRanges = FrictionRanges {
+        fc1: Range::new("fc1", 0.0, 1e4, Unit::Nm),
+        fc2: Range::new("fc2", 0.0, 1e4, Unit::Nm),
+        fs1: Range::new("fs1", 0.0, 1e4, Unit::Nm),
+        fs2: Range::new("fs2", 0.0, 1e4, Unit::Nm),
+        fv1: Range::new("fv1", 0.0, 1e4, Unit::NmSPerRad),
+        fv2: Range::new("fv2", 0.0, 1e4, Unit::NmSPerRad),
+        ws: Range::new("ws", 1e-6, 1e3, Unit::RadPerS),
+        d: Range::new("d", 0.0, 1e4, Unit::S2PerRad),
+        c: Range::new("c", 0.0, 1e4, Unit::S2PerRad),
+        l: Range::new("l", 0.0, 100.0, Unit::One),
+    };
+}
+
+/// The range of each field of [`FrictionParams`] ([`FrictionParams::RANGES`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)]
+pub struct FrictionRanges {
+    pub fc1: Range,
+    pub fc2: Range,
+    pub fs1: Range,
+    pub fs2: Range,
+    pub fv1: Range,
+    pub fv2: Range,
+    pub ws: Range,
+    pub d: Range,
+    pub c: Range,
+    pub l: Range,
+}
+
+/// The range of each field of [`RobotParams`] ([`RobotParams::RANGES`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)]
+pub struct RobotRanges {
+    pub m1: Range,
+    pub m2: Range,
+    pub m3: Range,
+    pub m4: Range,
+    pub i1: Range,
+    pub i2: Range,
+    pub c1: Range,
+    pub c2: Range,
+    pub l1: Range,
+    pub l2: Range,
+    pub l3: Range,
+    pub friction: FrictionRanges,
 }
 
 impl Default for RobotParams {
@@ -151,45 +206,42 @@ impl Default for RobotParams {
     }
 }
 
-fn require(name: &str, value: f64, ok: bool, why: &str) -> Result<(), ModelError> {
-    if value.is_finite() && ok {
-        Ok(())
-    } else {
-        Err(ModelError::InvalidParameter {
-            name: name.to_owned(),
-            value,
-            reason: why.to_owned(),
-        })
-    }
-}
-
 impl RobotParams {
-    /// Check physical plausibility; the error names the offending field.
+    /// The range of every field: masses from 1 µg to 1 t, inertias up to 1000 kg·m²,
+    /// lengths from 1 µm to 10 m (the largest SCARA arms reach about 1.2 m).
+    pub const RANGES: RobotRanges = RobotRanges {
+        m1: Range::new("m1", 1e-9, 1e3, Unit::Kg),
+        m2: Range::new("m2", 1e-9, 1e3, Unit::Kg),
+        m3: Range::new("m3", 1e-9, 1e3, Unit::Kg),
+        m4: Range::new("m4", 1e-9, 1e3, Unit::Kg),
+        i1: Range::new("I1", 0.0, 1e3, Unit::KgM2),
+        i2: Range::new("I2", 0.0, 1e3, Unit::KgM2),
+        c1: Range::new("c1", 1e-6, 10.0, Unit::M),
+        c2: Range::new("c2", 1e-6, 10.0, Unit::M),
+        l1: Range::new("l1", 1e-6, 10.0, Unit::M),
+        l2: Range::new("l2", 1e-6, 10.0, Unit::M),
+        l3: Range::new("l3", 1e-6, 10.0, Unit::M),
+        friction: FrictionParams::RANGES,
+    };
+
+    /// Check every field against [`RobotParams::RANGES`], and that the inertia matrix is
+    /// positive definite; the error names the offending field.
     pub fn validate(&self) -> Result<(), ModelError> {
-        for (name, value) in [
-            ("m1", self.m1),
-            ("m2", self.m2),
-            ("m3", self.m3),
-            ("m4", self.m4),
+        let r = &Self::RANGES;
+        for (range, value) in [
+            (r.m1, self.m1),
+            (r.m2, self.m2),
+            (r.m3, self.m3),
+            (r.m4, self.m4),
+            (r.i1, self.i1),
+            (r.i2, self.i2),
+            (r.c1, self.c1),
+            (r.c2, self.c2),
+            (r.l1, self.l1),
+            (r.l2, self.l2),
+            (r.l3, self.l3),
         ] {
-            require(name, value, value > 0.0, "a mass must be positive")?;
-        }
-        for (name, value) in [("I1", self.i1), ("I2", self.i2)] {
-            require(
-                name,
-                value,
-                value >= 0.0,
-                "an inertia must be zero or positive",
-            )?;
-        }
-        for (name, value) in [
-            ("c1", self.c1),
-            ("c2", self.c2),
-            ("l1", self.l1),
-            ("l2", self.l2),
-            ("l3", self.l3),
-        ] {
-            require(name, value, value > 0.0, "a length must be positive")?;
+            range.check(value)?;
         }
         self.friction.validate()?;
         // M(q) is positive definite for every θ2 iff M22 > 0 and det M > 0 at the worst

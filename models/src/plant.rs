@@ -8,6 +8,7 @@ use crate::dynamics::InertiaConstants;
 use crate::error::ModelError;
 use crate::friction::{friction_torque, FrictionModel, SignFunction};
 use crate::params::RobotParams;
+use crate::ranges::{Range, Unit, TORQUE};
 
 /// Time-varying mass error `Δm(t) = A sin(ω t)`, (59)–(60).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -35,7 +36,27 @@ impl Default for MassUncertainty {
     }
 }
 
+/// The range of each field of [`MassUncertainty`] ([`MassUncertainty::RANGES`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)]
+pub struct MassUncertaintyRanges {
+    pub dm1: Range,
+    pub dm2: Range,
+    pub dm4: Range,
+    /// Reported as `dm_omega`.
+    pub omega: Range,
+}
+
 impl MassUncertainty {
+    /// The range of every field: amplitudes up to 1 t (and below the nominal mass, which
+    /// [`Plant::validate`] checks), frequency from 0 to 1000 rad/s.
+    pub const RANGES: MassUncertaintyRanges = MassUncertaintyRanges {
+        dm1: Range::new("dm1", 0.0, 1e3, Unit::Kg),
+        dm2: Range::new("dm2", 0.0, 1e3, Unit::Kg),
+        dm4: Range::new("dm4", 0.0, 1e3, Unit::Kg),
+        omega: Range::new("dm_omega", 0.0, 1e3, Unit::RadPerS),
+    };
+
     /// No uncertainty: the plant's masses are the nominal ones.
     pub const NONE: MassUncertainty = MassUncertainty {
         dm1: 0.0,
@@ -107,55 +128,56 @@ impl Default for Plant {
     }
 }
 
+/// The range of the plant's own fields and of its input ([`Plant::RANGES`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantRanges {
+    /// Payload (kg).
+    pub payload: Range,
+    /// Time constant of the acceleration filter (s).
+    pub accel_filter_tau: Range,
+    /// Joint torques `tau1`, `tau2` (N·m), the plant's input.
+    pub tau: [Range; 2],
+}
+
 impl Plant {
-    /// Check the plant's settings; the error names the offending field.
+    /// The range of the plant's own fields (the robot's are [`RobotParams::RANGES`], the
+    /// uncertainty's [`MassUncertainty::RANGES`], the sign's [`SignFunction::RANGES`]):
+    /// payload up to 1 t, filter time constant from 1 µs to 100 s, torques
+    /// [`TORQUE`](crate::ranges::TORQUE).
+    pub const RANGES: PlantRanges = PlantRanges {
+        payload: Range::new("payload", 0.0, 1e3, Unit::Kg),
+        accel_filter_tau: Range::new("accel_filter_tau", 1e-6, 100.0, Unit::S),
+        tau: [TORQUE.named("tau1"), TORQUE.named("tau2")],
+    };
+
+    /// Check the plant's settings against the ranges, and each mass amplitude against
+    /// its nominal mass; the error names the offending field.
     pub fn validate(&self) -> Result<(), ModelError> {
         self.robot.validate()?;
-        let bad = |name: &str, value: f64, reason: &str| ModelError::InvalidParameter {
-            name: name.to_owned(),
-            value,
-            reason: reason.to_owned(),
-        };
-        if !(self.payload.is_finite() && self.payload >= 0.0) {
-            return Err(bad("payload", self.payload, "must be zero or positive"));
-        }
-        if !(self.accel_filter_tau.is_finite() && self.accel_filter_tau > 0.0) {
-            return Err(bad(
-                "accel_filter_tau",
-                self.accel_filter_tau,
-                "must be positive",
-            ));
-        }
-        if let SignFunction::Smooth {
-            epsilon,
-            accel_epsilon,
-        } = self.sign
-        {
-            if !(epsilon.is_finite() && epsilon > 0.0) {
-                return Err(bad("epsilon", epsilon, "must be positive"));
-            }
-            if !(accel_epsilon.is_finite() && accel_epsilon > 0.0) {
-                return Err(bad("accel_epsilon", accel_epsilon, "must be positive"));
-            }
-        }
+        let r = &Self::RANGES;
+        r.payload.check(self.payload)?;
+        r.accel_filter_tau.check(self.accel_filter_tau)?;
+        self.sign.validate()?;
         let u = &self.uncertainty;
-        for (name, amp, nominal) in [
-            ("dm1", u.dm1, self.robot.m1),
-            ("dm2", u.dm2, self.robot.m2),
-            ("dm4", u.dm4, self.robot.m4),
+        let ur = &MassUncertainty::RANGES;
+        for (range, amp, nominal) in [
+            (ur.dm1, u.dm1, self.robot.m1),
+            (ur.dm2, u.dm2, self.robot.m2),
+            (ur.dm4, u.dm4, self.robot.m4),
         ] {
-            if !(amp.is_finite() && amp >= 0.0 && amp < nominal) {
-                return Err(bad(
-                    name,
-                    amp,
-                    "must be zero or positive and below the nominal mass",
-                ));
+            range.check(amp)?;
+            if amp >= nominal {
+                return Err(ModelError::InvalidParameter {
+                    name: range.name.to_owned(),
+                    value: amp,
+                    reason: format!(
+                        "must be below the nominal mass {} kg",
+                        crate::ranges::short(nominal)
+                    ),
+                });
             }
         }
-        if !u.omega.is_finite() {
-            return Err(bad("omega", u.omega, "must be finite"));
-        }
-        Ok(())
+        ur.omega.check(u.omega)
     }
 
     /// True masses `(m1, m2, m4)` at time `t` (kg): nominal plus `Δm(t)` plus payload.

@@ -7,6 +7,7 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ModelError;
+use crate::ranges::{with_unit, Range, Unit, ACCELERATION, ANGLE, TIME, VELOCITY};
 
 /// Desired angles (rad), velocities (rad/s) and accelerations (rad/s²) at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -49,6 +50,35 @@ impl Default for Step {
     }
 }
 
+/// The range of each field of [`Step`] ([`Step::RANGES`]), under the reference FMU's
+/// names.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)]
+pub struct StepRanges {
+    pub initial: [Range; 2],
+    pub target: [Range; 2],
+    pub start: Range,
+}
+
+impl Step {
+    /// Angles [`ANGLE`], step time [`TIME`].
+    pub const RANGES: StepRanges = StepRanges {
+        initial: [ANGLE.named("step_initial1"), ANGLE.named("step_initial2")],
+        target: [ANGLE.named("step_target1"), ANGLE.named("step_target2")],
+        start: TIME.named("step_time"),
+    };
+
+    /// Check every field against [`Step::RANGES`].
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let r = &Self::RANGES;
+        for i in 0..2 {
+            r.initial[i].check(self.initial[i])?;
+            r.target[i].check(self.target[i])?;
+        }
+        r.start.check(self.start)
+    }
+}
+
 impl Reference for Step {
     fn sample(&self, t: f64) -> ReferenceSample {
         ReferenceSample {
@@ -88,6 +118,88 @@ impl Default for Sinusoid {
     }
 }
 
+/// The range of each field of [`Sinusoid`] ([`Sinusoid::RANGES`]), under the reference
+/// FMU's names.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)]
+pub struct SinusoidRanges {
+    pub amplitude: [Range; 2],
+    pub omega: [Range; 2],
+    pub phase: [Range; 2],
+    pub offset: [Range; 2],
+}
+
+impl Sinusoid {
+    /// Amplitudes and offsets [`ANGLE`], frequencies from 0 to 1000 rad/s, phases within
+    /// ±1e4 rad.
+    pub const RANGES: SinusoidRanges = SinusoidRanges {
+        amplitude: [
+            ANGLE.named("sine_amplitude1"),
+            ANGLE.named("sine_amplitude2"),
+        ],
+        omega: [
+            Range::new("sine_omega1", 0.0, 1e3, Unit::RadPerS),
+            Range::new("sine_omega2", 0.0, 1e3, Unit::RadPerS),
+        ],
+        phase: [
+            Range::new("sine_phase1", -1e4, 1e4, Unit::Rad),
+            Range::new("sine_phase2", -1e4, 1e4, Unit::Rad),
+        ],
+        offset: [ANGLE.named("sine_offset1"), ANGLE.named("sine_offset2")],
+    };
+
+    /// Check every field against [`Sinusoid::RANGES`], and that the signal it makes stays
+    /// within the signal ranges a controller accepts: `|offset| + |amplitude|` within
+    /// [`ANGLE`], `|amplitude| ω` within [`VELOCITY`], `|amplitude| ω²` within
+    /// [`ACCELERATION`].
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let r = &Self::RANGES;
+        for i in 0..2 {
+            r.amplitude[i].check(self.amplitude[i])?;
+            r.omega[i].check(self.omega[i])?;
+            r.phase[i].check(self.phase[i])?;
+            r.offset[i].check(self.offset[i])?;
+            let (a, w) = (self.amplitude[i].abs(), self.omega[i]);
+            let (amplitude, omega) = (
+                (r.amplitude[i].name, self.amplitude[i]),
+                (r.omega[i].name, w),
+            );
+            peaks_within(
+                [amplitude, omega, omega],
+                [self.offset[i].abs() + a, a * w, a * w * w],
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// `Ok` if the peaks `[|θd|, |θ̇d|, |θ̈d|]` of a reference lie within [`ANGLE`],
+/// [`VELOCITY`], [`ACCELERATION`]; otherwise an error on the parameter `(name, value)`
+/// given for that peak.
+fn peaks_within(culprits: [(&str, f64); 3], peaks: [f64; 3]) -> Result<(), ModelError> {
+    for ((peak, range, what), (name, value)) in [
+        (peaks[0], ANGLE, "angle"),
+        (peaks[1], VELOCITY, "velocity"),
+        (peaks[2], ACCELERATION, "acceleration"),
+    ]
+    .into_iter()
+    .zip(culprits)
+    {
+        if peak.is_nan() || peak > range.max {
+            return Err(ModelError::InvalidParameter {
+                name: name.to_owned(),
+                value,
+                reason: format!(
+                    "the reference's peak {what} {} exceeds the {what} range {}",
+                    with_unit(peak, range.unit),
+                    range.describe()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 impl Reference for Sinusoid {
     fn sample(&self, t: f64) -> ReferenceSample {
         let mut r = ReferenceSample::default();
@@ -118,13 +230,39 @@ pub struct FourierSeries {
     pub b: [Vec<f64>; 2],
 }
 
+/// The range of each field of [`FourierSeries`] ([`FourierSeries::RANGES`]), under the
+/// reference FMU's names.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FourierRanges {
+    /// ωf, from 1e-6 to 1000 rad/s.
+    pub base_omega: Range,
+    /// Offsets, [`ANGLE`].
+    pub offset: [Range; 2],
+    /// Every coefficient `a_ik`, `b_ik`, [`VELOCITY`]; coefficient `k` (from 1) of joint
+    /// `i` (from 1) is reported as `fourier_a{i}_{k}` or `fourier_b{i}_{k}`.
+    pub coefficient: Range,
+}
+
 impl FourierSeries {
-    /// Check that the series is well formed.
+    /// See [`FourierRanges`].
+    pub const RANGES: FourierRanges = FourierRanges {
+        base_omega: Range::new("fourier_omega", 1e-6, 1e3, Unit::RadPerS),
+        offset: [
+            ANGLE.named("fourier_offset1"),
+            ANGLE.named("fourier_offset2"),
+        ],
+        coefficient: VELOCITY.named("fourier_coefficient"),
+    };
+
+    /// Check that the series is well formed, every field against [`FourierSeries::RANGES`],
+    /// and that the signal it makes stays within the signal ranges a controller accepts
+    /// (bounded by `|q0| + Σ (|a_k| + |b_k|)/(k ωf)` within [`ANGLE`], `Σ (|a_k| + |b_k|)`
+    /// within [`VELOCITY`], `Σ k ωf (|a_k| + |b_k|)` within [`ACCELERATION`]).
     pub fn validate(&self) -> Result<(), ModelError> {
-        if !(self.base_omega.is_finite() && self.base_omega > 0.0) {
-            return Err(ModelError::setting("base_omega", "must be positive"));
-        }
+        let r = &Self::RANGES;
+        r.base_omega.check(self.base_omega)?;
         for i in 0..2 {
+            r.offset[i].check(self.offset[i])?;
             if self.a[i].len() != self.b[i].len() {
                 return Err(ModelError::setting(
                     "a, b",
@@ -134,9 +272,19 @@ impl FourierSeries {
                     ),
                 ));
             }
-            if self.a[i].iter().chain(&self.b[i]).any(|v| !v.is_finite()) {
-                return Err(ModelError::setting("a, b", "coefficients must be finite"));
+            let mut peaks = [self.offset[i].abs(), 0.0, 0.0];
+            for (k, (a, b)) in self.a[i].iter().zip(&self.b[i]).enumerate() {
+                for (letter, v) in [("a", a), ("b", b)] {
+                    let name = format!("fourier_{letter}{}_{}", i + 1, k + 1);
+                    r.coefficient.check_as(&name, *v)?;
+                }
+                let (size, w) = (a.abs() + b.abs(), self.base_omega * (k + 1) as f64);
+                peaks[0] += size / w;
+                peaks[1] += size;
+                peaks[2] += size * w;
             }
+            let omega = (r.base_omega.name, self.base_omega);
+            peaks_within([omega; 3], peaks)?;
         }
         Ok(())
     }
@@ -385,6 +533,80 @@ mod tests {
         assert!((s.dq[0] - 2.005_f64.cos()).abs() < 1e-5);
         assert!((s.ddq[1] + 2.0 * (4.01_f64).cos()).abs() < 1e-3);
         finite_difference_check(&traj, 1.234, 1e-4);
+    }
+
+    #[test]
+    fn references_in_range_give_finite_signals_within_the_signal_ranges() {
+        use crate::control::ControlInput;
+        let mut rng = crate::test_support::Lcg(99);
+        let pick = |rng: &mut crate::test_support::Lcg, r: Range| {
+            let u = rng.uniform(0.0, 1.0);
+            if u < 0.3 {
+                r.min
+            } else if u < 0.6 {
+                r.max
+            } else {
+                rng.uniform(r.min, r.max) * [1.0, 1e-3, 1e-6][(u * 30.0) as usize % 3]
+            }
+        };
+        let (sr, fr) = (Sinusoid::RANGES, FourierSeries::RANGES);
+        let mut accepted = 0;
+        for _ in 0..20_000 {
+            let mut sine = Sinusoid::default();
+            let mut fourier = FourierSeries {
+                base_omega: pick(&mut rng, fr.base_omega),
+                offset: Vector2::zeros(),
+                a: [vec![0.0; 5], vec![0.0; 5]],
+                b: [vec![0.0; 5], vec![0.0; 5]],
+            };
+            for i in 0..2 {
+                sine.amplitude[i] = pick(&mut rng, sr.amplitude[i]);
+                sine.omega[i] = pick(&mut rng, sr.omega[i]);
+                sine.phase[i] = pick(&mut rng, sr.phase[i]);
+                sine.offset[i] = pick(&mut rng, sr.offset[i]);
+                fourier.offset[i] = pick(&mut rng, fr.offset[i]);
+                for k in 0..5 {
+                    fourier.a[i][k] = pick(&mut rng, fr.coefficient);
+                    fourier.b[i][k] = pick(&mut rng, fr.coefficient);
+                }
+            }
+            let t = pick(&mut rng, crate::ranges::TIME);
+            let samples = [
+                sine.validate().map(|_| sine.sample(t)),
+                fourier.validate().map(|_| fourier.sample(t)),
+            ];
+            for r in samples.into_iter().flatten() {
+                accepted += 1;
+                let x = ControlInput {
+                    q: r.q,
+                    dq: r.dq,
+                    reference: r,
+                };
+                x.validate().unwrap();
+            }
+        }
+        assert!(accepted > 100, "{accepted} references accepted");
+        // The case: a 1e200 rad/s sinusoid is refused, by name.
+        let fast = Sinusoid {
+            omega: Vector2::new(1e200, 1.0),
+            ..Sinusoid::default()
+        };
+        assert!(fast
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("sine_omega1 = 1e200"));
+        // In range, but its velocity would not be: refused too.
+        let steep = Sinusoid {
+            omega: Vector2::new(1e3, 1.0),
+            amplitude: Vector2::new(10.0, 0.1),
+            ..Sinusoid::default()
+        };
+        let e = steep.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("sine_omega1") && e.contains("peak velocity 1e4 rad/s"),
+            "{e}"
+        );
     }
 
     #[test]

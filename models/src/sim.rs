@@ -8,6 +8,7 @@ use crate::control::{ControlInput, Controller};
 use crate::dynamics::InertiaConstants;
 use crate::error::ModelError;
 use crate::plant::{angles, velocities, Plant, State};
+use crate::ranges::{Range, Unit};
 use crate::reference::Reference;
 
 /// Step sizes of a closed-loop simulation.
@@ -30,16 +31,30 @@ impl Default for StepSettings {
     }
 }
 
+/// The range of each field of [`StepSettings`] ([`StepSettings::RANGES`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)]
+pub struct StepSettingsRanges {
+    pub control_period: Range,
+    pub substep: Range,
+}
+
 impl StepSettings {
-    /// Number of RK4 steps per control period; an error unless the substep divides the
-    /// control period (to 1e-9 relative).
+    /// Control period from 0.1 µs to 10 s; RK4 step from 0.1 µs to 1 s. The floor is a
+    /// thousandth of the 1e-4 s default (halving which moves the angles by 8.4e-8 rad),
+    /// and it bounds the work: with the plant FMU's cap of 1e6 RK4 steps per
+    /// communication step, a step of 0.1 s still fits at the floor.
+    pub const RANGES: StepSettingsRanges = StepSettingsRanges {
+        control_period: Range::new("control_period", 1e-7, 10.0, Unit::S),
+        substep: Range::new("substep", 1e-7, 1.0, Unit::S),
+    };
+
+    /// Number of RK4 steps per control period; an error unless both are in
+    /// [`StepSettings::RANGES`] and the substep divides the control period (to 1e-9
+    /// relative).
     pub fn substeps(&self) -> Result<usize, ModelError> {
-        if !(self.control_period.is_finite() && self.control_period > 0.0) {
-            return Err(ModelError::setting("control_period", "must be positive"));
-        }
-        if !(self.substep.is_finite() && self.substep > 0.0) {
-            return Err(ModelError::setting("substep", "must be positive"));
-        }
+        Self::RANGES.control_period.check(self.control_period)?;
+        Self::RANGES.substep.check(self.substep)?;
         let ratio = self.control_period / self.substep;
         let n = ratio.round();
         if n < 1.0 || (ratio - n).abs() > 1e-9 * ratio {
