@@ -95,7 +95,23 @@ fn rk4_stages(
     let k2 = stage(mid, &(x + k1 * (0.5 * h)));
     let k3 = stage(mid, &(x + k2 * (0.5 * h)));
     let k4 = stage(end, &(x + k3 * h));
-    x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+    flush_subnormal(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0))
+}
+
+/// `x` with every component smaller in magnitude than the smallest normal `f64`
+/// (2.2e-308) set to 0. An arm that comes to rest under friction decays towards 0 and
+/// would otherwise settle at subnormal velocities and filtered accelerations, where every
+/// floating-point operation is many times slower (measured: 8 µs instead of 0.3 µs per
+/// RK4 step, so that one communication step of a resting plant took seconds); the change
+/// is some 300 orders of magnitude below any physical resolution.
+#[inline]
+fn flush_subnormal(mut x: State) -> State {
+    for v in x.iter_mut() {
+        if v.abs() < f64::MIN_POSITIVE {
+            *v = 0.0;
+        }
+    }
+    x
 }
 
 /// `(sin θ, cos θ)` given `(sin θ0, cos θ0)`: by the angle-addition formula with a series
