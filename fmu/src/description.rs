@@ -24,12 +24,20 @@ fn fnv1a(bytes: &[u8], basis: u64) -> u64 {
 }
 
 /// Everything of a model description that an importer relies on, as text: identifier,
-/// version, and every variable with its type, unit, causality and start value.
+/// version, and every variable with its type, unit, range, causality and start value.
 fn fingerprint<M: FmuModel>(model: &M) -> String {
     let mut text = format!("{}\n{}\n", M::MODEL_IDENTIFIER, VERSION);
     for (vr, v) in M::variables().iter().enumerate() {
         let unit = match &v.access {
-            Access::Real { unit, .. } => unit.name().unwrap_or("1").to_owned(),
+            Access::Real { unit, range, .. } => match range {
+                Some(r) => format!(
+                    "{}[{},{}]",
+                    unit.name(),
+                    format_real(r.min),
+                    format_real(r.max)
+                ),
+                None => unit.name().to_owned(),
+            },
             Access::Enumeration { choice, .. } => choice
                 .items
                 .iter()
@@ -55,7 +63,7 @@ fn fingerprint<M: FmuModel>(model: &M) -> String {
 }
 
 /// The GUID of `model`'s description: a 128-bit hash of [`fingerprint`], so it changes
-/// whenever a variable, unit or start value does, and the same build of the same
+/// whenever a variable, unit, range or start value does, and the same build of the same
 /// description always gets the same one.
 pub fn guid<M: FmuModel>(model: &M) -> String {
     let text = fingerprint(model);
@@ -253,6 +261,10 @@ enum VariableElement {
         declared_type: &'static str,
         #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
         unit: Option<&'static str>,
+        #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
+        min: Option<String>,
+        #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
+        max: Option<String>,
         #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
         start: Option<String>,
     },
@@ -327,18 +339,19 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
     let units = units_used(variables);
     let unit_defs = units
         .iter()
-        .filter_map(|u| {
+        .map(|u| {
+            // A dimensionless unit is `<BaseUnit/>`: every exponent 0 (FMI 2.0 2.2.2).
             let (kg, m, s, rad) = u.exponents();
             let nz = |e: i32| (e != 0).then_some(e);
-            u.name().map(|name| UnitDef {
-                name,
+            UnitDef {
+                name: u.name(),
                 base: BaseUnit {
                     kg: nz(kg),
                     m: nz(m),
                     s: nz(s),
                     rad: nz(rad),
                 },
-            })
+            }
         })
         .collect();
     let mut types: Vec<SimpleType> = units
@@ -348,7 +361,7 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
             description: None,
             element: TypeElement::Real {
                 quantity: u.quantity(),
-                unit: u.name(),
+                unit: Some(u.name()),
             },
         })
         .collect();
@@ -403,9 +416,11 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
             };
             let start = v.has_start().then(|| v.value_text(model));
             let element = match &v.access {
-                Access::Real { unit, .. } => VariableElement::Real {
+                Access::Real { unit, range, .. } => VariableElement::Real {
                     declared_type: unit.quantity(),
-                    unit: unit.name(),
+                    unit: Some(unit.name()),
+                    min: range.map(|r| format_real(r.min)),
+                    max: range.map(|r| format_real(r.max)),
                     start,
                 },
                 Access::Enumeration { choice, .. } => VariableElement::Enumeration {
@@ -501,6 +516,62 @@ mod tests {
         assert_eq!(xml.matches("<ScalarVariable ").count(), vars.len());
         assert!(xml.contains(&format!("guid=\"{}\"", guid(&M::with_defaults()))));
         assert!(xml.contains(&format!("modelIdentifier=\"{}\"", M::MODEL_IDENTIFIER)));
+    }
+
+    /// Every parameter and input has the range of the model crate's table under its own
+    /// name, and the XML declares it with its unit.
+    fn ranges_come_from_the_model_crate<M: FmuModel>() {
+        let xml = model_description(&M::with_defaults(), 10.0);
+        for v in M::variables() {
+            let settable = matches!(v.causality, Causality::Parameter | Causality::Input);
+            match (&v.access, v.range()) {
+                (Access::Real { unit, .. }, Some(r)) => {
+                    assert!(settable, "{}", v.name);
+                    assert!(
+                        r.name == v.name
+                            || (r.name == "fourier_coefficient" && v.name.starts_with("fourier_")),
+                        "{} reads the range of {}",
+                        v.name,
+                        r.name
+                    );
+                    assert_eq!(*unit, r.unit, "{}", v.name);
+                    let declared = format!(
+                        "unit=\"{}\" min=\"{}\" max=\"{}\"",
+                        unit.name(),
+                        format_real(r.min),
+                        format_real(r.max)
+                    );
+                    let element = xml
+                        .split("<ScalarVariable ")
+                        .find(|e| e.starts_with(&format!("name=\"{}\"", v.name)))
+                        .unwrap();
+                    assert!(element.contains(&declared), "{element}");
+                }
+                (Access::Real { .. }, None) => assert!(!settable, "{} has a range", v.name),
+                (Access::Enumeration { .. }, _) => {}
+            }
+        }
+    }
+
+    #[test]
+    fn every_parameter_and_input_declares_its_range_and_unit() {
+        ranges_come_from_the_model_crate::<PlantFmu>();
+        ranges_come_from_the_model_crate::<ControllerFmu>();
+        ranges_come_from_the_model_crate::<ReferenceFmu>();
+        // The coefficients of (17) and the NRC gains have units now; l is dimensionless.
+        let plant = model_description(&PlantFmu::default(), 10.0);
+        assert!(plant.contains("<Unit name=\"s2/rad\">\n      <BaseUnit s=\"2\" rad=\"-1\"/>"));
+        assert!(
+            plant.contains("<Unit name=\"1\">\n      <BaseUnit/>"),
+            "{plant}"
+        );
+        let controller = model_description(&ControllerFmu::default(), 10.0);
+        for unit in ["N.m", "s/(N.m.rad)", "N.m.rad/s"] {
+            assert!(
+                controller.contains(&format!("<Unit name=\"{unit}\">")),
+                "{unit}"
+            );
+        }
     }
 
     #[test]

@@ -10,10 +10,14 @@
 //! Safety contract of every function: the pointers are those the FMI 2.0 standard
 //! describes — `c` is NULL or a component returned by `fmi2Instantiate` of this library
 //! and not yet freed, arrays hold at least the given number of elements, strings are
-//! NUL-terminated. NULL pointers are detected and rejected with `fmi2Error`.
+//! NUL-terminated. NULL pointers are detected and rejected with `fmi2Error`. An
+//! `fmi2FMUstate` need not be valid at all: it is looked up among the instance's own
+//! states by its address and never dereferenced, so a state of another FMU, a freed state
+//! or a stray pointer is refused with `fmi2Error`.
 #![allow(clippy::missing_safety_doc)]
 
 use std::ffi::{CStr, CString};
+use std::io::Read;
 use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
@@ -22,7 +26,7 @@ use std::ptr;
 use fmi_sys::fmi2::*;
 
 use crate::error::FmuError;
-use crate::instance::{Instance, LogLevel, LogSink, Snapshot, Status};
+use crate::instance::{Instance, LogLevel, LogSink, Status};
 use crate::model::FmuModel;
 use crate::start_values;
 
@@ -240,7 +244,14 @@ pub unsafe fn instantiate<M: FmuModel>(
             let file = dir.join(start_values::FILE_NAME);
             if file.is_file() {
                 let shown = file.display().to_string();
-                let applied = std::fs::read_to_string(&file)
+                // Read at most one byte past the limit, so a huge file costs no time.
+                let applied = std::fs::File::open(&file)
+                    .and_then(|f| {
+                        let mut text = String::new();
+                        f.take(start_values::MAX_FILE_SIZE + 1)
+                            .read_to_string(&mut text)
+                            .map(|_| text)
+                    })
                     .map_err(|e| FmuError::io(&file, e))
                     .and_then(|text| start_values::apply(&mut model, &text, &shown));
                 if let Err(e) = applied {
@@ -478,53 +489,52 @@ pub unsafe fn set_string<M: FmuModel>(
     }
 }
 
-/// `fmi2GetFMUstate`: a new snapshot, or the given one overwritten.
+// FMU states. A `fmi2FMUstate` is the address of a snapshot the instance owns (see
+// `Instance::get_fmu_state`); these functions pass the importer's pointer to the instance
+// as a value to look up and never dereference it, so a state of another instance or
+// another FMU, a freed state or garbage is refused without being read. The only pointers
+// read or written here are the out-parameters and buffers the standard gives.
+
+/// `fmi2GetFMUstate`: a new state for `*state == NULL`, else `*state` (a state of this
+/// instance) overwritten in place.
 pub unsafe fn get_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     let f = "fmi2GetFMUstate";
+    // SAFETY: `c` is NULL or this library's live instance (the contract above), checked by
+    // `with_instance`; the pointers read inside are documented where they are read.
     unsafe {
         with_instance::<M>(c, f, |i| {
+            // SAFETY: `state` is NULL (refused) or points to the importer's FMUstate
+            // variable, which the standard requires to be valid for reading and writing.
             let slot = state.as_mut().ok_or_else(|| null_argument(f, "FMUstate"))?;
-            store_snapshot(slot, i.snapshot()?);
+            *slot = i.get_fmu_state(*slot)?;
             Ok(Status::Ok)
         })
     }
 }
 
-unsafe fn store_snapshot<M: FmuModel>(slot: &mut fmi2FMUstate, snapshot: Snapshot<M>) {
-    match unsafe { (*slot as *mut Snapshot<M>).as_mut() } {
-        Some(existing) => *existing = snapshot,
-        None => *slot = Box::into_raw(Box::new(snapshot)).cast(),
-    }
-}
-
-unsafe fn snapshot_ref<'a, M: FmuModel>(
-    function: &'static str,
-    state: fmi2FMUstate,
-) -> Result<&'a Snapshot<M>, FmuError> {
-    unsafe { (state as *const Snapshot<M>).as_ref() }
-        .ok_or_else(|| null_argument(function, "FMUstate"))
-}
-
-/// `fmi2SetFMUstate`.
+/// `fmi2SetFMUstate`: only a state of this instance is accepted.
 pub unsafe fn set_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    let f = "fmi2SetFMUstate";
-    unsafe { with_instance::<M>(c, f, |i| i.restore(snapshot_ref(f, state)?)) }
+    // SAFETY: `c` is NULL or this library's live instance, checked by `with_instance`;
+    // `state` is only compared with the instance's own states, never read through.
+    unsafe { with_instance::<M>(c, "fmi2SetFMUstate", |i| i.set_fmu_state(state)) }
 }
 
-/// `fmi2FreeFMUstate`: frees the snapshot and sets `*state` to NULL.
+/// `fmi2FreeFMUstate`: frees a state of this instance and sets `*state` to NULL.
 pub unsafe fn free_fmu_state<M: FmuModel>(
     c: fmi2Component,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
     let f = "fmi2FreeFMUstate";
+    // SAFETY: as in `get_fmu_state`; `*state` is only compared, never read through.
     unsafe {
         with_instance::<M>(c, f, |i| {
-            i.require_any(f)?;
+            // SAFETY: `state` is NULL (ignored, as the standard says) or points to the
+            // importer's FMUstate variable, valid for reading and writing.
             if let Some(slot) = state.as_mut() {
-                if !slot.is_null() {
-                    drop(Box::from_raw(*slot as *mut Snapshot<M>));
-                    *slot = ptr::null_mut();
-                }
+                i.free_fmu_state(*slot)?;
+                *slot = ptr::null_mut();
+            } else {
+                i.require_any(f)?;
             }
             Ok(Status::Ok)
         })
@@ -538,10 +548,12 @@ pub unsafe fn serialized_fmu_state_size<M: FmuModel>(
     size: *mut usize,
 ) -> fmi2Status {
     let f = "fmi2SerializedFMUstateSize";
+    // SAFETY: as in `get_fmu_state`; `state` is only compared, never read through.
     unsafe {
         with_instance::<M>(c, f, |i| {
+            // SAFETY: `size` is NULL (refused) or the importer's writable size_t.
             let out = size.as_mut().ok_or_else(|| null_argument(f, "size"))?;
-            *out = i.serialize(snapshot_ref(f, state)?)?.len();
+            *out = i.serialize(f, state)?.len();
             Ok(Status::Ok)
         })
     }
@@ -555,9 +567,10 @@ pub unsafe fn serialize_fmu_state<M: FmuModel>(
     size: usize,
 ) -> fmi2Status {
     let f = "fmi2SerializeFMUstate";
+    // SAFETY: as in `get_fmu_state`; `state` is only compared, never read through.
     unsafe {
         with_instance::<M>(c, f, |i| {
-            let data = i.serialize(snapshot_ref(f, state)?)?;
+            let data = i.serialize(f, state)?;
             if data.len() > size {
                 return Err(FmuError::BadArgument {
                     function: f,
@@ -567,6 +580,7 @@ pub unsafe fn serialize_fmu_state<M: FmuModel>(
                     ),
                 });
             }
+            // SAFETY: the importer's buffer holds `size` bytes, at least `data.len()`.
             let out = slice_out(f, "serializedState", bytes.cast::<u8>(), data.len())?;
             out.copy_from_slice(&data);
             Ok(Status::Ok)
@@ -574,7 +588,9 @@ pub unsafe fn serialize_fmu_state<M: FmuModel>(
     }
 }
 
-/// `fmi2DeSerializeFMUstate`.
+/// `fmi2DeSerializeFMUstate`: a new state of this instance, from bytes that
+/// `fmi2SerializeFMUstate` of the same model description wrote and that pass the checks of
+/// initialization.
 pub unsafe fn deserialize_fmu_state<M: FmuModel>(
     c: fmi2Component,
     bytes: *const fmi2Byte,
@@ -582,11 +598,14 @@ pub unsafe fn deserialize_fmu_state<M: FmuModel>(
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
     let f = "fmi2DeSerializeFMUstate";
+    // SAFETY: as in `get_fmu_state`.
     unsafe {
         with_instance::<M>(c, f, |i| {
+            // SAFETY: the importer's buffer holds `size` bytes.
             let data = slice_in(f, "serializedState", bytes.cast::<u8>(), size)?;
+            // SAFETY: `state` is NULL (refused) or the importer's writable FMUstate.
             let slot = state.as_mut().ok_or_else(|| null_argument(f, "FMUstate"))?;
-            store_snapshot(slot, i.deserialize(data)?);
+            *slot = i.deserialize(data)?;
             Ok(Status::Ok)
         })
     }

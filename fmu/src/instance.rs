@@ -1,7 +1,21 @@
 //! One FMU instance, in safe Rust: the FMI 2.0 co-simulation state machine, get/set through
 //! the variable table, communication steps, and FMU state snapshots. The C boundary
 //! (`export`) only checks pointers, builds slices and calls these methods.
+//!
+//! What the instance guarantees, whatever the calls: every parameter and input stays in
+//! its range (`fmi2SetReal`, the start-value file and restored states are checked against
+//! the table), the parameters pass the model's validation before the first step (and in
+//! every restored state past initialization), a step takes bounded work (the model's
+//! [`FmuModel::check_step`], and time within [`TIME`]), and `fmi2GetReal` never returns
+//! `fmi2OK` with a value that is not finite: a step or an output that is not finite is
+//! `fmi2Error`, and the instance then refuses steps until `fmi2Reset` (or `fmi2SetFMUstate`
+//! to a good state).
 
+use std::collections::HashMap;
+use std::ffi::c_void;
+
+use scara_models::ranges::{short, TIME};
+use serde::de::IgnoredAny;
 use serde::{Deserialize, Serialize};
 
 use crate::description;
@@ -119,8 +133,13 @@ pub struct Snapshot<M> {
     model: M,
 }
 
-/// The tag a serialized snapshot starts with, before the GUID.
-const SNAPSHOT_MAGIC: &str = "scara-fmu-state-1";
+/// The tag a serialized snapshot starts with, before the model identifier and the GUID.
+const SNAPSHOT_MAGIC: &str = "scara-fmu-state-2";
+
+/// The `fmi2FMUstate` the importer holds: the address of a snapshot this instance owns.
+/// The instance only compares it with the addresses it handed out; it never reads through
+/// it.
+pub type StateHandle = *mut c_void;
 
 /// One instance of a model.
 pub struct Instance<M: FmuModel> {
@@ -136,6 +155,10 @@ pub struct Instance<M: FmuModel> {
     initial: M,
     model: M,
     outputs_stale: bool,
+    /// The FMU states handed out and not yet freed, by address. Owning them here means a
+    /// handle is only ever a key: one this instance did not hand out (another FMU's, a
+    /// freed one, garbage) is not found and refused, and nothing is read through it.
+    states: HashMap<usize, Box<Snapshot<M>>>,
 }
 
 /// Relative tolerance on communication points and the stop time.
@@ -166,6 +189,7 @@ impl<M: FmuModel> Instance<M> {
             initial: model.clone(),
             model,
             outputs_stale: true,
+            states: HashMap::new(),
         }
     }
 
@@ -252,18 +276,25 @@ impl<M: FmuModel> Instance<M> {
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<Status, FmuError> {
         let function = "fmi2SetupExperiment";
         self.require(function, allowed::SETUP)?;
-        if !start.is_finite() {
+        if !TIME.contains(start) {
             return Err(FmuError::BadArgument {
                 function,
-                message: format!("startTime {start} is not finite"),
+                message: format!(
+                    "startTime {} s is outside the time range {}",
+                    short(start),
+                    TIME.describe()
+                ),
             });
         }
         if let Some(stop) = stop {
-            if !(stop.is_finite() && stop >= start) {
+            if !(TIME.contains(stop) && stop >= start) {
                 return Err(FmuError::BadArgument {
                     function,
                     message: format!(
-                        "stopTime {stop} is not a finite time at or after startTime {start}"
+                        "stopTime {} s is not a time in {} at or after startTime {} s",
+                        short(stop),
+                        TIME.describe(),
+                        short(start)
                     ),
                 });
             }
@@ -283,13 +314,12 @@ impl<M: FmuModel> Instance<M> {
         Ok(Status::Ok)
     }
 
-    /// `fmi2ExitInitializationMode`: the parameters are checked here.
+    /// `fmi2ExitInitializationMode`: the parameters are checked here, by
+    /// [`validate_model`], as in every restored state past initialization.
     pub fn exit_initialization_mode(&mut self) -> Result<Status, FmuError> {
         let function = "fmi2ExitInitializationMode";
         self.require(function, allowed::EXIT_INIT)?;
-        self.model
-            .validate()
-            .map_err(|message| FmuError::Model { function, message })?;
+        validate_model(&self.model).map_err(|message| FmuError::Model { function, message })?;
         self.model.start(self.start_time);
         self.time = self.start_time;
         self.outputs_stale = true;
@@ -338,22 +368,41 @@ impl<M: FmuModel> Instance<M> {
         Ok(v)
     }
 
-    fn refresh(&mut self) {
+    /// Recompute the outputs if inputs or states changed; outputs that are not finite put
+    /// the instance into the error state.
+    fn refresh(&mut self, function: &'static str) -> Result<(), FmuError> {
         if self.outputs_stale {
-            self.model.update_outputs();
+            if let Err(message) = self.model.update_outputs() {
+                self.state = Error;
+                return Err(FmuError::Model { function, message });
+            }
             self.outputs_stale = false;
         }
+        Ok(())
     }
 
-    /// `fmi2GetReal`.
+    /// `fmi2GetReal`. A value that is not finite is never returned with `fmi2OK`: it is
+    /// an error, and puts the instance into the error state.
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<Status, FmuError> {
         let function = "fmi2GetReal";
         self.require(function, allowed::GET)?;
-        self.refresh();
+        self.refresh(function)?;
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            match Self::variable(function, *vr, "Real")?.access {
+            let v = Self::variable(function, *vr, "Real")?;
+            match v.access {
                 Access::Real { get, .. } => *value = get(&self.model),
                 Access::Enumeration { .. } => unreachable!("type checked above"),
+            }
+            if !value.is_finite() {
+                self.state = Error;
+                return Err(FmuError::Model {
+                    function,
+                    message: format!(
+                        "{} = {} is not finite; the instance is now in the Error state",
+                        v.name,
+                        short(*value)
+                    ),
+                });
             }
         }
         Ok(Status::Ok)
@@ -433,12 +482,26 @@ impl<M: FmuModel> Instance<M> {
                 return Err(FmuError::BadValue {
                     function,
                     name: v.name,
-                    value: value.to_string(),
+                    value: short(*value),
                     reason: "not finite",
                 });
             }
             match v.access {
-                Access::Real { set: Some(set), .. } => setters.push((set, *value)),
+                Access::Real {
+                    set: Some(set),
+                    range,
+                    ..
+                } => {
+                    if let Some(range) = range {
+                        range
+                            .check_as(v.name, *value)
+                            .map_err(|e| FmuError::Model {
+                                function,
+                                message: e.to_string(),
+                            })?;
+                    }
+                    setters.push((set, *value))
+                }
                 _ => unreachable!("settable Reals have a setter"),
             }
         }
@@ -479,36 +542,51 @@ impl<M: FmuModel> Instance<M> {
         Ok(Status::Ok)
     }
 
-    /// `fmi2DoStep` from `t` over `h`.
+    /// `fmi2DoStep` from `t` over `h`. A step the model refuses before taking it (too
+    /// much work) or that would leave [`TIME`] is an error that changes nothing; a step
+    /// whose result is not finite is an error that leaves the instance in the error state.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Status, FmuError> {
         let function = "fmi2DoStep";
         self.require(function, allowed::DO_STEP)?;
+        let bad = |message: String| Err(FmuError::BadArgument { function, message });
         if !(h.is_finite() && h > 0.0) {
-            return Err(FmuError::BadArgument {
-                function,
-                message: format!("communicationStepSize {h} must be positive and finite"),
-            });
+            return bad(format!(
+                "communicationStepSize {} must be positive and finite",
+                short(h)
+            ));
         }
         if !t.is_finite() || (t - self.time).abs() > time_tolerance(self.time) {
-            return Err(FmuError::BadArgument {
-                function,
-                message: format!(
-                    "currentCommunicationPoint {t} s is not where the last step ended ({} s)",
-                    self.time
-                ),
-            });
+            return bad(format!(
+                "currentCommunicationPoint {} s is not where the last step ended ({} s)",
+                short(t),
+                short(self.time)
+            ));
         }
         if let Some(stop) = self.stop_time {
             if t + h > stop + time_tolerance(stop) {
-                return Err(FmuError::BadArgument {
-                    function,
-                    message: format!("a step to {} s goes past stopTime {stop} s", t + h),
-                });
+                return bad(format!(
+                    "a step to {} s goes past stopTime {} s",
+                    short(t + h),
+                    short(stop)
+                ));
             }
+        }
+        if let Err(message) = self.model.check_step(h) {
+            return bad(message);
+        }
+        if !TIME.contains(t + h) {
+            return bad(format!(
+                "a step to {} s leaves the time range {}",
+                short(t + h),
+                TIME.describe()
+            ));
         }
         if let Err(message) = self.model.do_step(t, h) {
             self.state = Error;
-            return Err(FmuError::Model { function, message });
+            return Err(FmuError::Model {
+                function,
+                message: format!("{message}; the instance is now in the Error state"),
+            });
         }
         self.time = t + h;
         self.outputs_stale = true;
@@ -531,60 +609,211 @@ impl<M: FmuModel> Instance<M> {
         self.require(function, allowed::ANY)
     }
 
-    /// `fmi2GetFMUstate`.
-    pub fn snapshot(&self) -> Result<Snapshot<M>, FmuError> {
-        self.require("fmi2GetFMUstate", allowed::ANY)?;
-        Ok(Snapshot {
+    fn take_snapshot(&self) -> Snapshot<M> {
+        Snapshot {
             state: self.state,
             time: self.time,
             start_time: self.start_time,
             stop_time: self.stop_time,
             model: self.model.clone(),
-        })
+        }
+    }
+
+    /// Take ownership of `snapshot`; its address is the handle.
+    fn register(&mut self, snapshot: Snapshot<M>) -> StateHandle {
+        let mut boxed = Box::new(snapshot);
+        let handle: StateHandle = (&mut *boxed as *mut Snapshot<M>).cast();
+        self.states.insert(handle.addr(), boxed);
+        handle
+    }
+
+    fn not_ours(function: &'static str, handle: StateHandle) -> FmuError {
+        FmuError::BadArgument {
+            function,
+            message: format!(
+                "FMUstate {handle:p} is not a state of this instance (another instance's or \
+                 another FMU's, already freed, or never created)"
+            ),
+        }
+    }
+
+    /// The snapshot behind `handle`, if this instance handed it out and it is not freed.
+    fn owned(&self, function: &'static str, handle: StateHandle) -> Result<&Snapshot<M>, FmuError> {
+        if handle.is_null() {
+            return Err(FmuError::BadArgument {
+                function,
+                message: "FMUstate is NULL".into(),
+            });
+        }
+        self.states
+            .get(&handle.addr())
+            .map(|b| &**b)
+            .ok_or_else(|| Self::not_ours(function, handle))
+    }
+
+    /// Number of FMU states held (handed out and not freed).
+    pub fn states_held(&self) -> usize {
+        self.states.len()
+    }
+
+    /// `fmi2GetFMUstate`: a new state for a NULL `existing`, else `existing` (one of this
+    /// instance's states) overwritten in place.
+    pub fn get_fmu_state(&mut self, existing: StateHandle) -> Result<StateHandle, FmuError> {
+        let function = "fmi2GetFMUstate";
+        self.require(function, allowed::ANY)?;
+        let snapshot = self.take_snapshot();
+        if existing.is_null() {
+            return Ok(self.register(snapshot));
+        }
+        match self.states.get_mut(&existing.addr()) {
+            Some(slot) => {
+                **slot = snapshot;
+                Ok(existing)
+            }
+            None => Err(Self::not_ours(function, existing)),
+        }
     }
 
     /// `fmi2SetFMUstate`.
-    pub fn restore(&mut self, s: &Snapshot<M>) -> Result<Status, FmuError> {
-        self.require("fmi2SetFMUstate", allowed::ANY)?;
+    pub fn set_fmu_state(&mut self, handle: StateHandle) -> Result<Status, FmuError> {
+        let function = "fmi2SetFMUstate";
+        self.require(function, allowed::ANY)?;
+        let s = self.owned(function, handle)?.clone();
         self.state = s.state;
         self.time = s.time;
         self.start_time = s.start_time;
         self.stop_time = s.stop_time;
-        self.model = s.model.clone();
+        self.model = s.model;
         self.outputs_stale = true;
         Ok(Status::Ok)
     }
 
-    /// `fmi2SerializeFMUstate`: a tag, the GUID, then the snapshot, as JSON (self-describing,
-    /// so the models' tagged enums survive; `f64` round-trips exactly).
-    pub fn serialize(&self, s: &Snapshot<M>) -> Result<Vec<u8>, FmuError> {
-        self.require("fmi2SerializeFMUstate", allowed::ANY)?;
-        serde_json::to_vec(&(SNAPSHOT_MAGIC, self.guid.as_str(), s)).map_err(|e| {
-            FmuError::BadArgument {
-                function: "fmi2SerializeFMUstate",
-                message: e.to_string(),
-            }
-        })
+    /// `fmi2FreeFMUstate`: NULL is ignored; a state not of this instance is refused.
+    pub fn free_fmu_state(&mut self, handle: StateHandle) -> Result<Status, FmuError> {
+        let function = "fmi2FreeFMUstate";
+        self.require(function, allowed::ANY)?;
+        if !handle.is_null() && self.states.remove(&handle.addr()).is_none() {
+            return Err(Self::not_ours(function, handle));
+        }
+        Ok(Status::Ok)
     }
 
-    /// `fmi2DeSerializeFMUstate`: only a state of this very model description is accepted.
-    pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, FmuError> {
+    /// `fmi2SerializeFMUstate` (and `fmi2SerializedFMUstateSize`): the tag, the model
+    /// identifier, the GUID, then the snapshot, as JSON (self-describing, so the models'
+    /// tagged enums survive; `f64` round-trips exactly).
+    pub fn serialize(
+        &self,
+        function: &'static str,
+        handle: StateHandle,
+    ) -> Result<Vec<u8>, FmuError> {
+        self.require(function, allowed::ANY)?;
+        let s = self.owned(function, handle)?;
+        serde_json::to_vec(&(SNAPSHOT_MAGIC, M::MODEL_IDENTIFIER, self.guid.as_str(), s)).map_err(
+            |e| FmuError::BadArgument {
+                function,
+                message: e.to_string(),
+            },
+        )
+    }
+
+    /// `fmi2DeSerializeFMUstate`: only a state of this model and model description whose
+    /// contents pass the same checks as the instance's own (see [`check_snapshot`]) is
+    /// accepted, as a new state of this instance.
+    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<StateHandle, FmuError> {
         self.require("fmi2DeSerializeFMUstate", allowed::ANY)?;
-        let (magic, guid, snapshot): (String, String, Snapshot<M>) = serde_json::from_slice(bytes)
-            .map_err(|e| {
-                FmuError::BadSnapshot(format!("not a serialized state of this FMU ({e})"))
-            })?;
+        let bad = |message: String| FmuError::BadSnapshot(message);
+        // The tag first, so that a state of another model is named as such.
+        let (magic, model, guid, _): (String, String, String, IgnoredAny) =
+            serde_json::from_slice(bytes)
+                .map_err(|e| bad(format!("not a serialized scara-fmu state ({e})")))?;
         if magic != SNAPSHOT_MAGIC {
-            return Err(FmuError::BadSnapshot(
-                "not a serialized scara-fmu state".into(),
-            ));
+            return Err(bad(format!(
+                "not a serialized scara-fmu state (tag {magic:?}, expected {SNAPSHOT_MAGIC:?})"
+            )));
+        }
+        if model != M::MODEL_IDENTIFIER {
+            return Err(bad(format!(
+                "a state of {model:?} cannot be restored into {}",
+                M::MODEL_IDENTIFIER
+            )));
         }
         if guid != self.guid {
-            return Err(FmuError::BadSnapshot(format!(
+            return Err(bad(format!(
                 "the state was saved by an FMU with guid {guid}, this one is {}",
                 self.guid
             )));
         }
-        Ok(snapshot)
+        let (_, _, _, snapshot): (IgnoredAny, IgnoredAny, IgnoredAny, Snapshot<M>) =
+            serde_json::from_slice(bytes)
+                .map_err(|e| bad(format!("not a state of this FMU ({e})")))?;
+        check_snapshot(&snapshot).map_err(|e| bad(format!("the state is refused: {e}")))?;
+        Ok(self.register(snapshot))
     }
+}
+
+/// Check `model` as `fmi2ExitInitializationMode` does: every parameter and input in its
+/// range and every enumeration an item of its type (from the variable table), then the
+/// model's own validation. The message names the variable.
+pub fn validate_model<M: FmuModel>(model: &M) -> Result<(), String> {
+    check_table(model)?;
+    model.validate()
+}
+
+/// What `fmi2SetReal` and `fmi2SetInteger` guarantee of every parameter and input.
+fn check_table<M: FmuModel>(model: &M) -> Result<(), String> {
+    for v in M::variables() {
+        match &v.access {
+            Access::Real {
+                range: Some(range),
+                get,
+                ..
+            } => range
+                .check_as(v.name, get(model))
+                .map_err(|e| e.to_string())?,
+            Access::Enumeration { choice, get, .. } => {
+                let value = get(model);
+                if !choice.contains(value) {
+                    return Err(format!(
+                        "{} = {value}: not an item of its enumeration {}",
+                        v.name, choice.type_name
+                    ));
+                }
+            }
+            Access::Real { range: None, .. } => {}
+        }
+    }
+    Ok(())
+}
+
+/// Whether a deserialized snapshot is one this FMU could have reached: times in [`TIME`]
+/// and in order; parameters and inputs in range (what setting them guarantees) and, in a
+/// state past initialization, valid by [`validate_model`], the very check of
+/// `fmi2ExitInitializationMode`; internal states as [`FmuModel::check_state`] requires.
+pub fn check_snapshot<M: FmuModel>(s: &Snapshot<M>) -> Result<(), String> {
+    TIME.check_as("time", s.time).map_err(|e| e.to_string())?;
+    TIME.check_as("startTime", s.start_time)
+        .map_err(|e| e.to_string())?;
+    if s.time < s.start_time - time_tolerance(s.start_time) {
+        return Err(format!(
+            "time {} s is before startTime {} s",
+            short(s.time),
+            short(s.start_time)
+        ));
+    }
+    if let Some(stop) = s.stop_time {
+        TIME.check_as("stopTime", stop).map_err(|e| e.to_string())?;
+        if stop < s.start_time || s.time > stop + time_tolerance(stop) {
+            return Err(format!(
+                "stopTime {} s is before startTime {} s or the time {} s",
+                short(stop),
+                short(s.start_time),
+                short(s.time)
+            ));
+        }
+    }
+    match s.state {
+        Instantiated | InitializationMode => check_table(&s.model)?,
+        StepComplete | Terminated | Error => validate_model(&s.model)?,
+    }
+    s.model.check_state(s.time)
 }

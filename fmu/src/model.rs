@@ -28,17 +28,36 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + 'static {
     /// The model with every variable at its default start value.
     fn with_defaults() -> Self;
 
-    /// Check the parameters before the first step; the message names the parameter.
+    /// Check the parameters before the first step, beyond each variable's own range (which
+    /// the instance checks from the table): the relations between them, through the model
+    /// crate's `validate`. The message names the parameter.
     fn validate(&self) -> Result<(), String>;
+
+    /// Check what a restored state holds besides parameters and inputs: internal states
+    /// finite and in range, values derived from the parameters equal to what the
+    /// parameters give. `time` is the instance's time in that state.
+    fn check_state(&self, _time: f64) -> Result<(), String> {
+        Ok(())
+    }
 
     /// Put the internal states where the start parameters say, at `start_time` (s).
     /// Called whenever a start value changes before initialization ends, so that outputs
     /// read in initialization mode are consistent.
     fn start(&mut self, start_time: f64);
 
-    /// Refresh cached outputs after inputs or states changed (before any get).
-    fn update_outputs(&mut self) {}
+    /// Refresh cached outputs after inputs or states changed (before any get); an error
+    /// when they are not finite.
+    fn update_outputs(&mut self) -> Result<(), String> {
+        Ok(())
+    }
 
-    /// Advance from `t` over `h` seconds (`h > 0`, finite, checked by the caller).
+    /// Refuse a communication step of `h` seconds before it is taken, when it would take
+    /// more work than one call may (the plant's cap on RK4 steps). Nothing changes.
+    fn check_step(&self, _h: f64) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Advance from `t` over `h` seconds (`h > 0`, finite, checked by the caller). On an
+    /// error (a result that is not finite) the model keeps its state from before the step.
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String>;
 }

@@ -28,13 +28,23 @@ pub fn to_toml<M: FmuModel>(model: &M) -> String {
     text
 }
 
+/// The largest start-value file `fmi2Instantiate` reads (bytes): the real one is about
+/// 2 kB, and a bound keeps instantiation quick whatever is put there.
+pub const MAX_FILE_SIZE: u64 = 1 << 20;
+
 /// Apply the parameters of `text` (from `file`) to `model`; every key must name a
-/// parameter, reals must be finite, enumerations must be items.
+/// parameter, reals must be in the parameter's range, enumerations must be items.
 pub fn apply<M: FmuModel>(model: &mut M, text: &str, file: &str) -> Result<(), FmuError> {
     let bad = |message: String| FmuError::StartValues {
         file: file.to_owned(),
         message,
     };
+    if text.len() as u64 > MAX_FILE_SIZE {
+        return Err(bad(format!(
+            "{} bytes, more than a start-value file may have ({MAX_FILE_SIZE})",
+            text.len()
+        )));
+    }
     let table: toml::Table = toml::from_str(text).map_err(|e| bad(one_line(&e.to_string())))?;
     for (key, value) in &table {
         let v = M::variables()
@@ -46,11 +56,28 @@ pub fn apply<M: FmuModel>(model: &mut M, text: &str, file: &str) -> Result<(), F
                     M::MODEL_IDENTIFIER
                 ))
             })?;
+        let real = match value {
+            toml::Value::Float(x) => Some(*x),
+            toml::Value::Integer(i) => Some(*i as f64),
+            _ => None,
+        };
         match (&v.access, value) {
-            (Access::Real { set: Some(set), .. }, toml::Value::Float(x)) if x.is_finite() => {
-                set(model, *x)
+            (
+                Access::Real {
+                    set: Some(set),
+                    range,
+                    ..
+                },
+                toml::Value::Float(_) | toml::Value::Integer(_),
+            ) => {
+                let x = real.unwrap_or(f64::NAN);
+                if let Some(range) = range {
+                    range.check_as(v.name, x).map_err(|e| bad(e.to_string()))?;
+                } else if !x.is_finite() {
+                    return Err(bad(format!("{key} = {value}: not a finite value")));
+                }
+                set(model, x)
             }
-            (Access::Real { set: Some(set), .. }, toml::Value::Integer(i)) => set(model, *i as f64),
             (Access::Enumeration { choice, set, .. }, toml::Value::Integer(i))
                 if i32::try_from(*i).is_ok_and(|i| choice.contains(i)) =>
             {
@@ -104,10 +131,22 @@ mod tests {
             "control_law = 7",
             "Kp1 = nan",
             "Kp1 = \"x\"",
+            "rho = 1e200",
+            "epsilon = 0.0",
+            "Kp1 = -1",
         ] {
             let e = apply(&mut c, text, "s.toml").unwrap_err().to_string();
             assert!(e.starts_with("s.toml: "), "{e}");
         }
         assert_eq!(c, ControllerFmu::default());
+        let mut p = PlantFmu::default();
+        let e = apply(&mut p, "internal_step = 5e-324", "s.toml").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "s.toml: internal_step = 5e-324 s is outside its range [1e-7, 1] s"
+        );
+        let big = "# padding\n".repeat(200_000);
+        assert!(apply(&mut p, &big, "s.toml").is_err());
+        assert_eq!(p, PlantFmu::default());
     }
 }

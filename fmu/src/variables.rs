@@ -1,6 +1,8 @@
 //! The one table per model that drives `fmi2Get*`/`fmi2Set*` and the generated
-//! `modelDescription.xml`: value reference, name, causality, variability, type, unit, start
-//! and description of every variable, with the accessors into the model.
+//! `modelDescription.xml`: value reference, name, causality, variability, type, unit,
+//! range, start and description of every variable, with the accessors into the model.
+//! The unit and range of a parameter or input come from the model crate's table of the
+//! domain struct the value belongs to (`scara_models::ranges`).
 
 use serde::Serialize;
 
@@ -31,115 +33,10 @@ pub enum Variability {
 }
 
 /// A physical unit, declared once in `UnitDefinitions` and used through a `SimpleType`
-/// named after the quantity.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Unit {
-    /// rad.
-    Rad,
-    /// rad/s.
-    RadPerS,
-    /// rad/s².
-    RadPerS2,
-    /// N·m.
-    Nm,
-    /// N·m/rad (proportional gains).
-    NmPerRad,
-    /// N·m/(rad·s) (integral gains).
-    NmPerRadS,
-    /// N·m·s/rad (derivative gains, viscous friction).
-    NmSPerRad,
-    /// 1/s.
-    PerS,
-    /// kg.
-    Kg,
-    /// kg·m².
-    KgM2,
-    /// m.
-    M,
-    /// s.
-    S,
-    /// Dimensionless: no unit attribute.
-    One,
-}
-
-/// Base-unit exponents `(kg, m, s, rad)` of FMI 2.0 `BaseUnit`.
-type Exponents = (i32, i32, i32, i32);
-
-impl Unit {
-    /// Every unit, in the order they are declared.
-    pub const ALL: [Unit; 13] = [
-        Unit::Rad,
-        Unit::RadPerS,
-        Unit::RadPerS2,
-        Unit::Nm,
-        Unit::NmPerRad,
-        Unit::NmPerRadS,
-        Unit::NmSPerRad,
-        Unit::PerS,
-        Unit::Kg,
-        Unit::KgM2,
-        Unit::M,
-        Unit::S,
-        Unit::One,
-    ];
-
-    /// The unit's name as FMI writes it, `None` when dimensionless.
-    pub fn name(self) -> Option<&'static str> {
-        Some(match self {
-            Unit::Rad => "rad",
-            Unit::RadPerS => "rad/s",
-            Unit::RadPerS2 => "rad/s2",
-            Unit::Nm => "N.m",
-            Unit::NmPerRad => "N.m/rad",
-            Unit::NmPerRadS => "N.m/(rad.s)",
-            Unit::NmSPerRad => "N.m.s/rad",
-            Unit::PerS => "1/s",
-            Unit::Kg => "kg",
-            Unit::KgM2 => "kg.m2",
-            Unit::M => "m",
-            Unit::S => "s",
-            Unit::One => return None,
-        })
-    }
-
-    /// The quantity, used as the `SimpleType` name (`declaredType`).
-    pub fn quantity(self) -> &'static str {
-        match self {
-            Unit::Rad => "Angle",
-            Unit::RadPerS => "AngularVelocity",
-            Unit::RadPerS2 => "AngularAcceleration",
-            Unit::Nm => "Torque",
-            Unit::NmPerRad => "RotationalStiffness",
-            Unit::NmPerRadS => "IntegralGain",
-            Unit::NmSPerRad => "RotationalDamping",
-            Unit::PerS => "Rate",
-            Unit::Kg => "Mass",
-            Unit::KgM2 => "MomentOfInertia",
-            Unit::M => "Length",
-            Unit::S => "Time",
-            Unit::One => "Dimensionless",
-        }
-    }
-
-    /// SI base-unit exponents `(kg, m, s, rad)`.
-    pub fn exponents(self) -> Exponents {
-        match self {
-            Unit::Rad => (0, 0, 0, 1),
-            Unit::RadPerS => (0, 0, -1, 1),
-            Unit::RadPerS2 => (0, 0, -2, 1),
-            Unit::Nm => (1, 2, -2, 0),
-            Unit::NmPerRad => (1, 2, -2, -1),
-            Unit::NmPerRadS => (1, 2, -3, -1),
-            Unit::NmSPerRad => (1, 2, -1, -1),
-            Unit::PerS => (0, 0, -1, 0),
-            Unit::Kg => (1, 0, 0, 0),
-            Unit::KgM2 => (1, 2, 0, 0),
-            Unit::M => (0, 1, 0, 0),
-            Unit::S => (0, 0, 1, 0),
-            Unit::One => (0, 0, 0, 0),
-        }
-    }
-}
+/// named after its quantity; defined in the model crate beside the ranges that use it.
+pub use scara_models::ranges::Unit;
+/// The allowed values of a parameter or input: its `min`, `max` and `unit`.
+pub use scara_models::Range;
 
 /// An enumeration type (`TypeDefinitions/SimpleType/Enumeration`): its items are numbered
 /// from 1 in the order given.
@@ -166,6 +63,10 @@ pub enum Access<M> {
     Real {
         /// Its unit.
         unit: Unit,
+        /// The values it may take: every parameter and input has one (`min`/`max` in the
+        /// XML, checked by `fmi2SetReal`, at initialization and in restored states);
+        /// outputs and locals have none.
+        range: Option<Range>,
         /// Reads the value.
         get: fn(&M) -> f64,
         /// Writes it; `None` for outputs and locals.
@@ -210,6 +111,14 @@ impl<M> Variable<M> {
         }
     }
 
+    /// The range of a `Real` parameter or input.
+    pub fn range(&self) -> Option<&Range> {
+        match &self.access {
+            Access::Real { range, .. } => range.as_ref(),
+            Access::Enumeration { .. } => None,
+        }
+    }
+
     /// The current value as text, exactly round-tripping (Rust's shortest `f64` form).
     pub fn value_text(&self, model: &M) -> String {
         match &self.access {
@@ -225,10 +134,10 @@ pub fn format_real(v: f64) -> String {
     format!("{v:?}")
 }
 
-/// Build a `Real` parameter row.
+/// Build a `Real` parameter row; its unit is the range's.
 pub const fn parameter<M>(
     name: &'static str,
-    unit: Unit,
+    range: Range,
     description: &'static str,
     get: fn(&M) -> f64,
     set: fn(&mut M, f64),
@@ -239,7 +148,8 @@ pub const fn parameter<M>(
         variability: Variability::Fixed,
         description,
         access: Access::Real {
-            unit,
+            unit: range.unit,
+            range: Some(range),
             get,
             set: Some(set),
         },
@@ -264,10 +174,10 @@ pub const fn choice<M>(
 }
 
 /// Build a `Real` input row (continuous for the plant's torques, discrete for sampled
-/// signals).
+/// signals); its unit is the range's.
 pub const fn input<M>(
     name: &'static str,
-    unit: Unit,
+    range: Range,
     variability: Variability,
     description: &'static str,
     get: fn(&M) -> f64,
@@ -279,7 +189,8 @@ pub const fn input<M>(
         variability,
         description,
         access: Access::Real {
-            unit,
+            unit: range.unit,
+            range: Some(range),
             get,
             set: Some(set),
         },
@@ -302,6 +213,7 @@ pub const fn output<M>(
         description,
         access: Access::Real {
             unit,
+            range: None,
             get,
             set: None,
         },

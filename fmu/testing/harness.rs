@@ -163,14 +163,26 @@ pub struct Fmu {
 
 /// Instantiate; `None` when `fmi2Instantiate` returns NULL.
 pub fn instantiate(api: Api, name: &str, guid: &str, kind: fmi2Type) -> Option<Fmu> {
+    instantiate_with_resources(api, name, guid, kind, None)
+}
+
+/// [`instantiate`] with an `fmuResourceLocation` URI.
+pub fn instantiate_with_resources(
+    api: Api,
+    name: &str,
+    guid: &str,
+    kind: fmi2Type,
+    resources: Option<&str>,
+) -> Option<Fmu> {
     let callbacks = Box::new(callbacks());
     let (cname, cguid) = (CString::new(name).unwrap(), CString::new(guid).unwrap());
+    let uri = resources.map(|r| CString::new(r).unwrap());
     let c = unsafe {
         (api.instantiate)(
             cname.as_ptr(),
             kind,
             cguid.as_ptr(),
-            std::ptr::null(),
+            uri.as_ref().map_or(std::ptr::null(), |u| u.as_ptr()),
             &*callbacks,
             0,
             0,
@@ -295,6 +307,39 @@ impl Fmu {
             Ok(s)
         } else {
             Err(st)
+        }
+    }
+    /// `fmi2GetFMUstate` into `slot` (NULL for a new state), with its status.
+    pub fn try_get_state(&self, slot: &mut fmi2FMUstate) -> fmi2Status {
+        unsafe { (self.api.get_state)(self.c, slot) }
+    }
+    /// `fmi2FreeFMUstate` of `*slot`, with its status.
+    pub fn try_free_state(&self, slot: &mut fmi2FMUstate) -> fmi2Status {
+        unsafe { (self.api.free_state)(self.c, slot) }
+    }
+    /// `fmi2SerializedFMUstateSize` of `s`, with its status.
+    pub fn try_state_size(&self, s: fmi2FMUstate) -> (fmi2Status, usize) {
+        let mut size = 0usize;
+        let st = unsafe { (self.api.state_size)(self.c, s, &mut size) };
+        (st, size)
+    }
+    /// A serialized state of this instance, decoded: `[tag, model, guid, snapshot]`.
+    pub fn state_json(&self) -> serde_json::Value {
+        let s = self.get_state();
+        let bytes = self.serialize(s);
+        self.free_state(s);
+        serde_json::from_slice(&bytes).expect("a serialized state is JSON")
+    }
+    /// Deserialize `json` and set it; the status of the first call that fails, or OK.
+    pub fn restore_json(&self, json: &serde_json::Value) -> fmi2Status {
+        let bytes = serde_json::to_vec(json).unwrap();
+        match self.deserialize(&bytes) {
+            Ok(s) => {
+                let st = self.set_state(s);
+                self.free_state(s);
+                st
+            }
+            Err(st) => st,
         }
     }
     pub fn messages(&self) -> Vec<(log::Level, String)> {

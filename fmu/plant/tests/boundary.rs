@@ -207,16 +207,24 @@ fn enumeration_items_are_checked() {
 
 #[test]
 fn invalid_parameters_fail_initialization_with_the_name() {
+    // A value outside its declared range is refused when it is set (issue 9: checked at
+    // set time and at initialization); one in range that breaks a relation between
+    // parameters fails initialization. Both messages name the parameter.
     let f = plant("invalid");
     assert_eq!(f.setup(0.0, None), OK);
     assert_eq!(f.enter(), OK);
-    assert_eq!(f.set_real(&[vr("m2")], &[-1.0]), OK);
+    assert_eq!(f.set_real(&[vr("m2")], &[-1.0]), ERROR);
+    assert_eq!(
+        f.last_message(),
+        "fmi2SetReal: m2 = -1 kg is outside its range [1e-9, 1000] kg"
+    );
+    assert_eq!(f.set_real(&[vr("dm2")], &[0.6]), OK);
     assert_eq!(f.exit(), ERROR);
-    assert!(f.last_message().contains("m2"), "{}", f.last_message());
-    assert_eq!(f.set_real(&[vr("m2")], &[0.5]), OK);
-    assert_eq!(f.set_real(&[vr("internal_step")], &[0.0]), OK);
-    assert_eq!(f.exit(), ERROR);
+    assert!(f.last_message().contains("dm2"), "{}", f.last_message());
+    assert_eq!(f.set_real(&[vr("dm2")], &[0.05]), OK);
+    assert_eq!(f.set_real(&[vr("internal_step")], &[0.0]), ERROR);
     assert!(f.last_message().contains("internal_step"));
+    assert_eq!(f.exit(), OK);
 }
 
 #[test]
@@ -411,4 +419,257 @@ fn version_and_platform() {
     assert_eq!(v.to_str().unwrap(), "2.0");
     let p = unsafe { std::ffi::CStr::from_ptr(ScaraPlant::fmi2GetTypesPlatform()) };
     assert_eq!(p.to_str().unwrap(), "default");
+}
+
+// Issue 9: every call returns in bounded time, every value is in range or refused, and
+// restored states are checked as initialization checks parameters.
+
+/// A state of `f` with `edit` applied to its JSON snapshot, deserialized and set; the
+/// status and the last message.
+fn restore_edited(f: &Fmu, edit: impl FnOnce(&mut serde_json::Value)) -> (fmi2Status, String) {
+    let mut json = f.state_json();
+    edit(&mut json[3]["model"]);
+    let status = f.restore_json(&json);
+    (status, f.last_message())
+}
+
+#[test]
+fn a_step_needing_too_many_rk4_steps_is_refused_promptly() {
+    let f = started("too-many-steps");
+    for h in [1e308, 1e4, 10.0 + 1e-4] {
+        let start = std::time::Instant::now();
+        assert_eq!(f.do_step(0.0, h), ERROR, "h = {h}");
+        assert!(start.elapsed().as_secs_f64() < 0.01, "refused at once");
+        let m = f.last_message();
+        assert!(
+            m.starts_with("fmi2DoStep: communicationStepSize")
+                && m.contains("RK4 steps of internal_step 0.0001 s")
+                && m.contains("at most 100000 (a communication step of up to 10 s)")
+                && !m.contains('\n'),
+            "{m}"
+        );
+    }
+    // Refusing changed nothing: the instance is still at t = 0 and steps.
+    assert_eq!(f.do_step(0.0, 1e-3), OK);
+    // The largest step the cap allows at the default internal_step: 10 s, 1e5 RK4 steps,
+    // over which the arm comes to rest (through tiny, slow-to-compute velocities).
+    let g = started("largest-step");
+    let start = std::time::Instant::now();
+    assert_eq!(g.do_step(0.0, 10.0), OK, "{:?}", g.messages().last());
+    let took = start.elapsed().as_secs_f64();
+    eprintln!("one fmi2DoStep of 1e5 RK4 steps took {took:.3} s");
+    assert!(took < 1.0, "{took} s");
+    assert!(g
+        .get_real(&outputs())
+        .unwrap()
+        .iter()
+        .all(|v| v.is_finite()));
+}
+
+#[test]
+fn internal_step_below_its_floor_is_refused_everywhere() {
+    // At set time, in initialization mode.
+    let f = plant("floor");
+    assert_eq!(f.setup(0.0, None), OK);
+    assert_eq!(f.enter(), OK);
+    for tiny in [5e-324, 1e-300, 9.9e-8] {
+        assert_eq!(f.set_real(&[vr("internal_step")], &[tiny]), ERROR);
+        assert!(
+            f.last_message().contains("internal_step"),
+            "{}",
+            f.last_message()
+        );
+    }
+    assert_eq!(f.exit(), OK);
+    // From the start-value file the packager ships.
+    let dir = std::env::temp_dir().join(format!("scara-floor-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("start_values.toml"), "internal_step = 5e-324\n").unwrap();
+    let uri = format!("file://{}", dir.display());
+    let refused = harness::instantiate_with_resources(
+        api!(ScaraPlant),
+        "floor-file",
+        &guid(),
+        fmi2Type_fmi2CoSimulation,
+        Some(&uri),
+    );
+    assert!(refused.is_none());
+    let m = harness::messages("floor-file");
+    assert!(
+        m.last()
+            .unwrap()
+            .1
+            .contains("internal_step = 5e-324 s is outside its range"),
+        "{m:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    // Inside a deserialized state.
+    let g = started("floor-state");
+    let (status, message) = restore_edited(&g, |m| m["internal_step"] = 5e-324.into());
+    assert_eq!(status, ERROR);
+    assert!(message.contains("internal_step = 5e-324 s"), "{message}");
+}
+
+#[test]
+fn deserialized_states_are_validated_as_initialization_validates() {
+    let f = started("validated-states");
+    run(&f, 0.0, 20, 1e-3);
+    let before = f.get_real(&outputs()).unwrap();
+    type Edit = fn(&mut serde_json::Value);
+    let cases: [(Edit, &str); 6] = [
+        (
+            |m| m["plant"]["robot"]["m1"] = (-5.0).into(),
+            "m1 = -5 kg is outside its range",
+        ),
+        (|m| m["plant"]["robot"]["I1"] = 1e308.into(), "I1 = 1e308"),
+        (
+            |m| m["sign_function"] = 99.into(),
+            "sign_function = 99: not an item",
+        ),
+        (|m| m["plant"]["uncertainty"]["dm1"] = 0.7.into(), "dm1"),
+        (|m| m["tau"][0] = 1e200.into(), "tau1 = 1e200"),
+        (
+            |m| m["plant"]["sign"]["epsilon"] = 0.0.into(),
+            "does not match sign_function",
+        ),
+    ];
+    for (edit, expected) in cases {
+        let (status, message) = restore_edited(&f, edit);
+        assert_eq!(status, ERROR, "{expected}");
+        assert!(
+            message.starts_with("fmi2DeSerializeFMUstate: the state is refused")
+                && message.contains(expected),
+            "{expected}: {message}"
+        );
+    }
+    // An out-of-range value in initialization mode, a state past initialization whose
+    // time runs past its stop time, a tag of another model: refused as well.
+    let (status, _) = restore_edited(&f, |m| m["x"][0] = serde_json::Value::Null);
+    assert_eq!(status, ERROR);
+    let mut json = f.state_json();
+    json[3]["stop_time"] = 0.001.into();
+    assert_eq!(f.restore_json(&json), ERROR);
+    assert!(
+        f.last_message().contains("stopTime"),
+        "{}",
+        f.last_message()
+    );
+    let mut json = f.state_json();
+    json[1] = "ScaraController".into();
+    assert_eq!(f.restore_json(&json), ERROR);
+    assert!(
+        f.last_message()
+            .contains("a state of \"ScaraController\" cannot be restored into ScaraPlant"),
+        "{}",
+        f.last_message()
+    );
+    // None of it touched the instance, and an unedited state round-trips.
+    assert_eq!(f.get_real(&outputs()).unwrap(), before);
+    let json = f.state_json();
+    assert_eq!(f.restore_json(&json), OK);
+    assert_eq!(f.get_real(&outputs()).unwrap(), before);
+}
+
+#[test]
+fn only_the_instances_own_states_are_used_and_nothing_is_read_through_others() {
+    let a = started("own-a");
+    let b = started("own-b");
+    let sa = a.get_state();
+    // Another instance's state, a pointer that is no state at all, a freed state.
+    let wild = 0x1234usize as fmi2FMUstate;
+    let unaligned = (sa as usize + 3) as fmi2FMUstate;
+    for s in [sa, wild, unaligned] {
+        assert_eq!(b.set_state(s), ERROR);
+        assert!(b.last_message().contains("is not a state of this instance"));
+        assert_eq!(b.try_state_size(s).0, ERROR);
+        let mut slot = s;
+        assert_eq!(b.try_get_state(&mut slot), ERROR);
+        assert_eq!(b.try_free_state(&mut slot), ERROR);
+        assert_eq!(slot, s, "a refused free leaves the pointer");
+    }
+    let mut freed = a.get_state();
+    assert_eq!(a.try_free_state(&mut freed.clone()), OK);
+    assert_eq!(a.set_state(freed), ERROR);
+    assert_eq!(a.try_free_state(&mut freed), ERROR);
+    // NULL is ignored by fmi2FreeFMUstate, refused by the others.
+    let mut null: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(a.try_free_state(&mut null), OK);
+    assert_eq!(a.set_state(null), ERROR);
+    // The own state still works.
+    assert_eq!(a.set_state(sa), OK);
+    a.free_state(sa);
+    assert_eq!(a.do_step(0.0, 1e-3), OK);
+}
+
+#[test]
+fn a_diverging_step_is_an_error_and_the_instance_waits_for_reset() {
+    // A tiny arm (1e-9 kg, 1 µm) with the largest viscous friction, integrated with
+    // RK4 steps far beyond its stability limit: each step multiplies the velocity by
+    // about (h fv/M)⁴/24 = 1e100, and the fourth overflows.
+    let f = plant("diverge");
+    assert_eq!(f.setup(0.0, None), OK);
+    assert_eq!(f.enter(), OK);
+    let names = [
+        "m1",
+        "m2",
+        "m3",
+        "m4",
+        "I1",
+        "I2",
+        "dm1",
+        "dm2",
+        "dm4",
+        "c1",
+        "c2",
+        "l1",
+        "l2",
+        "l3",
+        "fv1",
+        "fv2",
+        "dq1_start",
+        "internal_step",
+    ];
+    let values = [
+        1e-9, 1e-9, 1e-9, 1e-9, 0.0, 0.0, 0.0, 0.0, 0.0, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6, 1e4, 1e4,
+        1.0, 0.25,
+    ];
+    assert_eq!(f.set_real(&names.map(vr), &values), OK);
+    assert_eq!(f.set_integer(&[vr("friction_model")], &[2]), OK);
+    assert_eq!(f.exit(), OK, "{}", f.last_message());
+    let before = f.get_real(&outputs()).unwrap();
+    assert_eq!(f.do_step(0.0, 1.0), ERROR);
+    let m = f.last_message();
+    assert!(
+        m.contains("no longer finite") && m.contains("Error state"),
+        "{m}"
+    );
+    // The outputs are those before the step, finite; no further step until reset.
+    assert_eq!(f.get_real(&outputs()).unwrap(), before);
+    assert_eq!(f.do_step(0.0, 1e-3), ERROR);
+    assert!(f.last_message().contains("state Error"));
+    assert_eq!(f.reset(), OK);
+    f.initialize(&[]);
+    assert_eq!(f.do_step(0.0, 1e-3), OK);
+}
+
+#[test]
+fn times_outside_the_time_range_are_refused() {
+    let f = plant("time-range");
+    assert_eq!(f.setup(1e300, None), ERROR);
+    assert!(
+        f.last_message().contains("startTime 1e300 s"),
+        "{}",
+        f.last_message()
+    );
+    assert_eq!(f.setup(0.0, Some(1e300)), ERROR);
+    assert_eq!(f.setup(1e9 - 1.0, None), OK);
+    assert_eq!(f.enter(), OK);
+    assert_eq!(f.exit(), OK);
+    assert_eq!(f.do_step(1e9 - 1.0, 1.0), OK);
+    assert_eq!(f.do_step(1e9, 1e-3), ERROR);
+    assert!(
+        f.last_message().contains("leaves the time range"),
+        "{}",
+        f.last_message()
+    );
 }

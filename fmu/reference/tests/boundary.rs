@@ -68,17 +68,95 @@ fn fourier_needs_a_positive_base_frequency() {
     assert_eq!(f.setup(0.0, None), OK);
     assert_eq!(f.set_integer(&[vr("reference")], &[3]), OK);
     assert_eq!(f.enter(), OK);
-    assert_eq!(f.set_real(&[vr("fourier_omega")], &[0.0]), OK);
+    // 0 is outside the declared range: refused when set.
+    assert_eq!(f.set_real(&[vr("fourier_omega")], &[0.0]), ERROR);
+    assert!(
+        f.last_message()
+            .contains("fourier_omega = 0 rad/s is outside its range"),
+        "{}",
+        f.last_message()
+    );
+    // In range, but so slow that the angle would leave its range: refused at
+    // initialization.
+    assert_eq!(f.set_real(&[vr("fourier_omega")], &[1e-6]), OK);
+    assert_eq!(f.set_real(&[vr("fourier_a1_2")], &[0.3]), OK);
     assert_eq!(f.exit(), ERROR);
     assert!(
-        f.last_message().contains("base_omega"),
+        f.last_message().contains("fourier_omega") && f.last_message().contains("peak angle"),
         "{}",
         f.last_message()
     );
     assert_eq!(f.set_real(&[vr("fourier_omega")], &[0.5]), OK);
-    assert_eq!(f.set_real(&[vr("fourier_a1_2")], &[0.3]), OK);
     assert_eq!(f.exit(), OK);
     let dq = f.get_real(&[vr("dqd1")]).unwrap()[0];
     assert!((dq - 0.3).abs() < 1e-15, "a_12 cos(0) = 0.3, got {dq}");
     assert_eq!(f.set_integer(&[vr("reference")], &[0]), ERROR);
+}
+
+// Issue 9: parameters in range or refused, outputs finite, restored states checked.
+
+#[test]
+fn a_sinusoid_of_1e200_rad_per_s_is_refused() {
+    let f = reference("fast");
+    assert_eq!(f.setup(0.0, None), OK);
+    assert_eq!(f.enter(), OK);
+    assert_eq!(f.set_real(&[vr("sine_omega1")], &[1e200]), ERROR);
+    assert_eq!(
+        f.last_message(),
+        "fmi2SetReal: sine_omega1 = 1e200 rad/s is outside its range [0, 1000] rad/s"
+    );
+    // In range but too fast for its amplitude: the peak velocity would leave the range
+    // a controller accepts.
+    assert_eq!(
+        f.set_real(&[vr("sine_omega1"), vr("sine_amplitude1")], &[1e3, 2.0]),
+        OK
+    );
+    assert_eq!(f.exit(), ERROR);
+    assert!(
+        f.last_message().contains("sine_omega1") && f.last_message().contains("peak velocity"),
+        "{}",
+        f.last_message()
+    );
+    assert_eq!(f.set_real(&[vr("sine_amplitude1")], &[0.5]), OK);
+    assert_eq!(f.exit(), OK);
+    let out = f.get_real(&OUTPUTS.map(vr)).unwrap();
+    assert!(out.iter().all(|v| v.is_finite()), "{out:?}");
+    assert_eq!(f.do_step(0.0, 1e8), OK);
+    assert!(f
+        .get_real(&OUTPUTS.map(vr))
+        .unwrap()
+        .iter()
+        .all(|v| v.is_finite()));
+}
+
+#[test]
+fn deserialized_states_are_validated_as_initialization_validates() {
+    let f = reference("validated-states");
+    f.initialize(&[]);
+    assert_eq!(f.do_step(0.0, 0.5), OK);
+    let before = f.get_real(&OUTPUTS.map(vr)).unwrap();
+    type Edit = fn(&mut serde_json::Value);
+    let cases: [(Edit, &str); 4] = [
+        (
+            |m| m["sine"]["omega"][0] = 1e200.into(),
+            "sine_omega1 = 1e200",
+        ),
+        (|m| m["kind"] = 99.into(), "reference = 99: not an item"),
+        (|m| m["time"] = 7.0.into(), "is not the instance's time"),
+        (
+            |m| m["fourier_a"][1][4] = 1e300.into(),
+            "fourier_a2_5 = 1e300",
+        ),
+    ];
+    for (edit, expected) in cases {
+        let mut json = f.state_json();
+        edit(&mut json[3]["model"]);
+        assert_eq!(f.restore_json(&json), ERROR, "{expected}");
+        assert!(
+            f.last_message().contains(expected),
+            "{expected}: {}",
+            f.last_message()
+        );
+    }
+    assert_eq!(f.get_real(&OUTPUTS.map(vr)).unwrap(), before);
 }

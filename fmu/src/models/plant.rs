@@ -2,9 +2,14 @@
 //! communication points.
 
 use nalgebra::Vector2;
+use scara_models::friction::SignRanges;
 use scara_models::plant::{state, State};
+use scara_models::ranges::{short, ANGLE, VELOCITY};
 use scara_models::sim::{integrate, rk4_step};
-use scara_models::{FrictionModel, GaussianForm, Plant, SignFunction};
+use scara_models::{
+    FrictionModel, FrictionParams, GaussianForm, MassUncertainty, Plant, Range, RobotParams,
+    SignFunction, StepSettings,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::model::FmuModel;
@@ -101,10 +106,10 @@ impl Default for PlantFmu {
 }
 
 macro_rules! robot {
-    ($name:literal, $field:ident, $unit:expr, $desc:literal) => {
+    ($field:ident, $desc:literal) => {
         parameter(
-            $name,
-            $unit,
+            RobotParams::RANGES.$field.name,
+            RobotParams::RANGES.$field,
             $desc,
             |m: &PlantFmu| m.plant.robot.$field,
             |m: &mut PlantFmu, v| m.plant.robot.$field = v,
@@ -113,10 +118,10 @@ macro_rules! robot {
 }
 
 macro_rules! friction {
-    ($name:literal, $field:ident, $unit:expr, $desc:literal) => {
+    ($field:ident, $desc:literal) => {
         parameter(
-            $name,
-            $unit,
+            FrictionParams::RANGES.$field.name,
+            FrictionParams::RANGES.$field,
             $desc,
             |m: &PlantFmu| m.plant.robot.friction.$field,
             |m: &mut PlantFmu, v| m.plant.robot.friction.$field = v,
@@ -124,52 +129,84 @@ macro_rules! friction {
     };
 }
 
+macro_rules! uncertainty {
+    ($field:ident, $desc:literal) => {
+        parameter(
+            MassUncertainty::RANGES.$field.name,
+            MassUncertainty::RANGES.$field,
+            $desc,
+            |m: &PlantFmu| m.plant.uncertainty.$field,
+            |m: &mut PlantFmu, v| m.plant.uncertainty.$field = v,
+        )
+    };
+}
+
+const TAU: [Range; 2] = Plant::RANGES.tau;
+const X_START: [Range; 4] = [
+    ANGLE.named("q1_start"),
+    ANGLE.named("q2_start"),
+    VELOCITY.named("dq1_start"),
+    VELOCITY.named("dq2_start"),
+];
+const SIGN: SignRanges = SignFunction::RANGES;
+
+/// The range of `internal_step`: the RK4 step of [`StepSettings::RANGES`], whose floor
+/// (1e-7 s) with [`MAX_INTERNAL_STEPS`] bounds the work of one `fmi2DoStep`.
+pub const INTERNAL_STEP: Range = StepSettings::RANGES.substep.named("internal_step");
+
+/// The most RK4 steps one `fmi2DoStep` may take: a communication step that needs more is
+/// refused, so every call returns in bounded time. One RK4 step of the full friction model
+/// costs 0.15 to 1.5 µs on the 2-core test machine under load (the most where products of
+/// tiny velocities turn subnormal), so a call is at most about 0.15 s of work; the cap
+/// allows communication steps of up to 1e5 `internal_step` (10 s at the default 1e-4 s).
+pub const MAX_INTERNAL_STEPS: u64 = 100_000;
+
 static VARIABLES: [Variable<PlantFmu>; 45] = [
-    input("tau1", Unit::Nm, Variability::Continuous, "Joint 1 torque, held over the step", |m| m.tau[0], |m, v| m.tau[0] = v),
-    input("tau2", Unit::Nm, Variability::Continuous, "Joint 2 torque, held over the step", |m| m.tau[1], |m, v| m.tau[1] = v),
+    input(TAU[0].name, TAU[0], Variability::Continuous, "Joint 1 torque, held over the step", |m| m.tau[0], |m, v| m.tau[0] = v),
+    input(TAU[1].name, TAU[1], Variability::Continuous, "Joint 2 torque, held over the step", |m| m.tau[1], |m, v| m.tau[1] = v),
     output("q1", Causality::Output, Unit::Rad, Variability::Continuous, "Joint 1 angle", |m| m.x[0]),
     output("q2", Causality::Output, Unit::Rad, Variability::Continuous, "Joint 2 angle", |m| m.x[1]),
     output("dq1", Causality::Output, Unit::RadPerS, Variability::Continuous, "Joint 1 velocity", |m| m.x[2]),
     output("dq2", Causality::Output, Unit::RadPerS, Variability::Continuous, "Joint 2 velocity", |m| m.x[3]),
     output("af1", Causality::Local, Unit::RadPerS2, Variability::Continuous, "Joint 1 filtered acceleration read by the Gaussian friction term", |m| m.x[4]),
     output("af2", Causality::Local, Unit::RadPerS2, Variability::Continuous, "Joint 2 filtered acceleration read by the Gaussian friction term", |m| m.x[5]),
-    robot!("m1", m1, Unit::Kg, "Nominal mass of link 1, centre of mass at c1 from O"),
-    robot!("m2", m2, Unit::Kg, "Nominal mass of link 2, centre of mass at c2 from A"),
-    robot!("m3", m3, Unit::Kg, "Mass of the joint-2 motor, at l3 from O"),
-    robot!("m4", m4, Unit::Kg, "Nominal mass of the end components (end motor included), at l2 from A"),
-    robot!("I1", i1, Unit::KgM2, "Inertia of link 1 about its centre of mass"),
-    robot!("I2", i2, Unit::KgM2, "Inertia of link 2 about its centre of mass"),
-    robot!("c1", c1, Unit::M, "Distance from O to the centre of mass of link 1"),
-    robot!("c2", c2, Unit::M, "Distance from A to the centre of mass of link 2"),
-    robot!("l1", l1, Unit::M, "Length of link 1, O to A"),
-    robot!("l2", l2, Unit::M, "Length of link 2, A to the end components"),
-    robot!("l3", l3, Unit::M, "Distance from O to the joint-2 motor"),
-    parameter("payload", Unit::Kg, "Payload added to m4, unknown to the controller", |m| m.plant.payload, |m, v| m.plant.payload = v),
-    friction!("fc1", fc1, Unit::Nm, "Coulomb friction of joint 1"),
-    friction!("fc2", fc2, Unit::Nm, "Coulomb friction of joint 2"),
-    friction!("fs1", fs1, Unit::Nm, "Static friction of joint 1"),
-    friction!("fs2", fs2, Unit::Nm, "Static friction of joint 2"),
-    friction!("fv1", fv1, Unit::NmSPerRad, "Viscous friction of joint 1"),
-    friction!("fv2", fv2, Unit::NmSPerRad, "Viscous friction of joint 2"),
-    friction!("ws", ws, Unit::RadPerS, "Stribeck velocity"),
-    friction!("d", d, Unit::One, "Gaussian-width coefficient of the acceleration sign, (17)"),
-    friction!("c", c, Unit::One, "Gaussian-width coefficient of the velocity sign, (17)"),
-    friction!("l", l, Unit::One, "Share of Coulomb friction in the Gaussian amplitude, (17)"),
+    robot!(m1, "Nominal mass of link 1, centre of mass at c1 from O"),
+    robot!(m2, "Nominal mass of link 2, centre of mass at c2 from A"),
+    robot!(m3, "Mass of the joint-2 motor, at l3 from O"),
+    robot!(m4, "Nominal mass of the end components (end motor included), at l2 from A"),
+    robot!(i1, "Inertia of link 1 about its centre of mass"),
+    robot!(i2, "Inertia of link 2 about its centre of mass"),
+    robot!(c1, "Distance from O to the centre of mass of link 1"),
+    robot!(c2, "Distance from A to the centre of mass of link 2"),
+    robot!(l1, "Length of link 1, O to A"),
+    robot!(l2, "Length of link 2, A to the end components"),
+    robot!(l3, "Distance from O to the joint-2 motor"),
+    parameter(Plant::RANGES.payload.name, Plant::RANGES.payload, "Payload added to m4, unknown to the controller", |m| m.plant.payload, |m, v| m.plant.payload = v),
+    friction!(fc1, "Coulomb friction of joint 1"),
+    friction!(fc2, "Coulomb friction of joint 2"),
+    friction!(fs1, "Static friction of joint 1"),
+    friction!(fs2, "Static friction of joint 2"),
+    friction!(fv1, "Viscous friction of joint 1"),
+    friction!(fv2, "Viscous friction of joint 2"),
+    friction!(ws, "Stribeck velocity"),
+    friction!(d, "Gaussian-width coefficient of the acceleration sign, (17)"),
+    friction!(c, "Gaussian-width coefficient of the velocity sign, (17)"),
+    friction!(l, "Share of Coulomb friction in the Gaussian amplitude, (17)"),
     choice("friction_model", &FRICTION_MODEL, "Friction law acting on the joints", |m| friction_index(m.plant.friction), |m, v| m.plant.friction = friction_from(v)),
     choice("gaussian", &GAUSSIAN_FORM, "Form of the Gaussian reversal term of the full friction law", |m| gaussian_index(m.plant.robot.friction.gaussian), |m, v| m.plant.robot.friction.gaussian = gaussian_from(v)),
     choice("sign_function", &SIGN_FUNCTION, "Sign function of the friction law (smooth: tanh(v/sign_epsilon), sgn(a) ramped over sign_accel_epsilon)", |m| m.sign_function, |m, v| m.sign_function = v),
-    parameter("sign_epsilon", Unit::RadPerS, "Velocity scale of the smooth sign function", |m| m.sign_epsilon, |m, v| m.sign_epsilon = v),
-    parameter("sign_accel_epsilon", Unit::RadPerS2, "Half-width of the smooth acceleration sign's ramp in the Gaussian amplitude", |m| m.sign_accel_epsilon, |m, v| m.sign_accel_epsilon = v),
-    parameter("dm1", Unit::Kg, "Amplitude of the mass uncertainty of link 1, dm1 sin(dm_omega t)", |m| m.plant.uncertainty.dm1, |m, v| m.plant.uncertainty.dm1 = v),
-    parameter("dm2", Unit::Kg, "Amplitude of the mass uncertainty of link 2, dm2 sin(dm_omega t)", |m| m.plant.uncertainty.dm2, |m, v| m.plant.uncertainty.dm2 = v),
-    parameter("dm4", Unit::Kg, "Amplitude of the mass uncertainty of the end components, dm4 sin(dm_omega t)", |m| m.plant.uncertainty.dm4, |m, v| m.plant.uncertainty.dm4 = v),
-    parameter("dm_omega", Unit::RadPerS, "Angular frequency of the mass uncertainty", |m| m.plant.uncertainty.omega, |m, v| m.plant.uncertainty.omega = v),
-    parameter("accel_filter_tau", Unit::S, "Time constant of the acceleration filter read by the Gaussian friction term", |m| m.plant.accel_filter_tau, |m, v| m.plant.accel_filter_tau = v),
-    parameter("q1_start", Unit::Rad, "Initial joint 1 angle", |m| m.x_start[0], |m, v| m.x_start[0] = v),
-    parameter("q2_start", Unit::Rad, "Initial joint 2 angle", |m| m.x_start[1], |m, v| m.x_start[1] = v),
-    parameter("dq1_start", Unit::RadPerS, "Initial joint 1 velocity", |m| m.x_start[2], |m, v| m.x_start[2] = v),
-    parameter("dq2_start", Unit::RadPerS, "Initial joint 2 velocity", |m| m.x_start[3], |m, v| m.x_start[3] = v),
-    parameter("internal_step", Unit::S, "RK4 step inside a communication step; a step that is not a multiple ends with a shorter substep", |m| m.internal_step, |m, v| m.internal_step = v),
+    parameter(SIGN.epsilon.name, SIGN.epsilon, "Velocity scale of the smooth sign function", |m| m.sign_epsilon, |m, v| m.sign_epsilon = v),
+    parameter(SIGN.accel_epsilon.name, SIGN.accel_epsilon, "Half-width of the smooth acceleration sign's ramp in the Gaussian amplitude", |m| m.sign_accel_epsilon, |m, v| m.sign_accel_epsilon = v),
+    uncertainty!(dm1, "Amplitude of the mass uncertainty of link 1, dm1 sin(dm_omega t)"),
+    uncertainty!(dm2, "Amplitude of the mass uncertainty of link 2, dm2 sin(dm_omega t)"),
+    uncertainty!(dm4, "Amplitude of the mass uncertainty of the end components, dm4 sin(dm_omega t)"),
+    uncertainty!(omega, "Angular frequency of the mass uncertainty"),
+    parameter(Plant::RANGES.accel_filter_tau.name, Plant::RANGES.accel_filter_tau, "Time constant of the acceleration filter read by the Gaussian friction term", |m| m.plant.accel_filter_tau, |m, v| m.plant.accel_filter_tau = v),
+    parameter(X_START[0].name, X_START[0], "Initial joint 1 angle", |m| m.x_start[0], |m, v| m.x_start[0] = v),
+    parameter(X_START[1].name, X_START[1], "Initial joint 2 angle", |m| m.x_start[1], |m, v| m.x_start[1] = v),
+    parameter(X_START[2].name, X_START[2], "Initial joint 1 velocity", |m| m.x_start[2], |m, v| m.x_start[2] = v),
+    parameter(X_START[3].name, X_START[3], "Initial joint 2 velocity", |m| m.x_start[3], |m, v| m.x_start[3] = v),
+    parameter(INTERNAL_STEP.name, INTERNAL_STEP, "RK4 step inside a communication step; a step that is not a multiple ends with a shorter substep; at most 1e5 RK4 steps per communication step", |m| m.internal_step, |m, v| m.internal_step = v),
 ];
 
 impl FmuModel for PlantFmu {
@@ -187,30 +224,47 @@ impl FmuModel for PlantFmu {
     }
 
     fn validate(&self) -> Result<(), String> {
-        let mut plant = self.plant;
-        plant.sign = sign_from(
-            self.sign_function,
-            self.sign_epsilon,
-            self.sign_accel_epsilon,
-        );
-        plant.validate().map_err(|e| e.to_string())?;
-        if !(self.internal_step.is_finite() && self.internal_step > 0.0) {
-            return Err(format!(
-                "internal_step = {}: must be positive",
-                self.internal_step
-            ));
+        self.true_plant().validate().map_err(|e| e.to_string())?;
+        INTERNAL_STEP
+            .check(self.internal_step)
+            .map_err(|e| e.to_string())
+    }
+
+    fn check_state(&self, _time: f64) -> Result<(), String> {
+        if self.plant.sign != self.true_plant().sign {
+            return Err(
+                "the plant's sign function does not match sign_function, sign_epsilon and \
+                 sign_accel_epsilon"
+                    .into(),
+            );
         }
-        Ok(())
+        finite("x", self.x.as_slice())
     }
 
     fn start(&mut self, _start_time: f64) {
-        self.plant.sign = sign_from(
-            self.sign_function,
-            self.sign_epsilon,
-            self.sign_accel_epsilon,
-        );
+        self.plant.sign = self.true_plant().sign;
         let [q1, q2, dq1, dq2] = self.x_start;
         self.x = state(Vector2::new(q1, q2), Vector2::new(dq1, dq2));
+    }
+
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        let steps = self.internal_steps(h);
+        if steps > MAX_INTERNAL_STEPS as f64 {
+            let steps = if steps.is_finite() {
+                short(steps)
+            } else {
+                format!("more than {}", short(f64::MAX))
+            };
+            return Err(format!(
+                "communicationStepSize {} s would take {steps} RK4 steps of internal_step {} \
+                 s; one step may take at most {MAX_INTERNAL_STEPS} (a communication step of \
+                 up to {} s)",
+                short(h),
+                short(self.internal_step),
+                short(MAX_INTERNAL_STEPS as f64 * self.internal_step)
+            ));
+        }
+        Ok(())
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
@@ -219,8 +273,9 @@ impl FmuModel for PlantFmu {
         let n = ratio.round();
         // A step that is a whole number of internal steps is split evenly, exactly as
         // `scara_models::sim::simulate` splits its control period; any other step takes
-        // whole internal steps and a shorter last one.
-        self.x = if n >= 1.0 && (ratio - n).abs() <= 1e-9 * ratio {
+        // whole internal steps and a shorter last one. `check_step` has bounded both
+        // counts by MAX_INTERNAL_STEPS.
+        let x = if n >= 1.0 && (ratio - n).abs() <= 1e-9 * ratio {
             integrate(&self.plant, t, &self.x, &tau, h / n, n as usize)
         } else {
             let whole = ratio.floor();
@@ -239,15 +294,53 @@ impl FmuModel for PlantFmu {
                 x
             }
         };
-        if self.x.iter().all(|v| v.is_finite()) {
+        // A diverged step is not committed: the state stays the last finite one.
+        if x.iter().all(|v| v.is_finite()) {
+            self.x = x;
             Ok(())
         } else {
             Err(format!(
-                "the plant state is no longer finite at t = {} s (tau = [{}, {}] N.m)",
-                t + h,
-                self.tau[0],
-                self.tau[1]
+                "the plant state is no longer finite at t = {} s (tau = [{}, {}] N.m); the \
+                 step is not taken",
+                short(t + h),
+                short(self.tau[0]),
+                short(self.tau[1])
             ))
         }
+    }
+}
+
+impl PlantFmu {
+    /// The plant as it runs: `plant` with its sign function built from `sign_function`,
+    /// `sign_epsilon` and `sign_accel_epsilon`.
+    pub fn true_plant(&self) -> Plant {
+        Plant {
+            sign: sign_from(
+                self.sign_function,
+                self.sign_epsilon,
+                self.sign_accel_epsilon,
+            ),
+            ..self.plant
+        }
+    }
+
+    /// RK4 steps a communication step of `h` takes (the split of
+    /// [`FmuModel::do_step`]), as a float so that it cannot overflow.
+    fn internal_steps(&self, h: f64) -> f64 {
+        let ratio = h / self.internal_step;
+        let n = ratio.round();
+        if n >= 1.0 && (ratio - n).abs() <= 1e-9 * ratio {
+            n
+        } else {
+            ratio.floor() + 1.0
+        }
+    }
+}
+
+/// `Ok` if every value of `values` (named `name` in the message) is finite.
+pub(crate) fn finite(name: &str, values: &[f64]) -> Result<(), String> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(format!("{name}[{i}] = {} is not finite", short(values[i]))),
     }
 }

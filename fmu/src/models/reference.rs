@@ -2,9 +2,12 @@
 //! current communication point.
 
 use nalgebra::Vector2;
+use scara_models::ranges::short;
+use scara_models::reference::{FourierRanges, SinusoidRanges, StepRanges};
 use scara_models::{FourierSeries, Reference, ReferenceSample, Sinusoid, Step};
 use serde::{Deserialize, Serialize};
 
+use super::plant::finite;
 use crate::model::FmuModel;
 use crate::variables::{
     choice, output, parameter, Causality, Unit, Variability, Variable, REFERENCE_KIND,
@@ -73,19 +76,19 @@ impl ReferenceFmu {
 }
 
 macro_rules! p {
-    ($name:literal, $($path:ident).+ [$i:literal], $unit:expr, $desc:literal) => {
+    ($range:expr, $($path:ident).+ [$i:literal], $desc:literal) => {
         parameter(
-            $name,
-            $unit,
+            $range.name,
+            $range,
             $desc,
             |m: &ReferenceFmu| m.$($path).+[$i],
             |m: &mut ReferenceFmu, v| m.$($path).+[$i] = v,
         )
     };
-    ($name:literal, $($path:ident).+, $unit:expr, $desc:literal) => {
+    ($range:expr, $($path:ident).+, $desc:literal) => {
         parameter(
-            $name,
-            $unit,
+            $range.name,
+            $range,
             $desc,
             |m: &ReferenceFmu| m.$($path).+,
             |m: &mut ReferenceFmu, v| m.$($path).+ = v,
@@ -93,17 +96,22 @@ macro_rules! p {
     };
 }
 
+/// A Fourier coefficient row: named as [`FourierSeries::validate`] reports it.
 macro_rules! coefficient {
     ($name:literal, $field:ident, $j:literal, $k:literal, $desc:literal) => {
         parameter(
             $name,
-            Unit::RadPerS,
+            FourierSeries::RANGES.coefficient,
             $desc,
             |m: &ReferenceFmu| m.$field[$j][$k],
             |m: &mut ReferenceFmu, v| m.$field[$j][$k] = v,
         )
     };
 }
+
+const STEP: StepRanges = Step::RANGES;
+const SINE: SinusoidRanges = Sinusoid::RANGES;
+const FOURIER: FourierRanges = FourierSeries::RANGES;
 
 macro_rules! out {
     ($name:literal, $i:literal, $unit:expr, $desc:literal) => {
@@ -163,94 +171,63 @@ static VARIABLES: [Variable<ReferenceFmu>; 43] = [
         |m, v| m.kind = v,
     ),
     p!(
-        "step_initial1",
+        STEP.initial[0],
         step.initial[0],
-        Unit::Rad,
         "Step: joint 1 angle before step_time"
     ),
     p!(
-        "step_initial2",
+        STEP.initial[1],
         step.initial[1],
-        Unit::Rad,
         "Step: joint 2 angle before step_time"
     ),
     p!(
-        "step_target1",
+        STEP.target[0],
         step.target[0],
-        Unit::Rad,
         "Step: joint 1 angle from step_time on"
     ),
     p!(
-        "step_target2",
+        STEP.target[1],
         step.target[1],
-        Unit::Rad,
         "Step: joint 2 angle from step_time on"
     ),
-    p!("step_time", step.start, Unit::S, "Step: time of the step"),
+    p!(STEP.start, step.start, "Step: time of the step"),
     p!(
-        "sine_amplitude1",
+        SINE.amplitude[0],
         sine.amplitude[0],
-        Unit::Rad,
         "Sinusoid: joint 1 amplitude"
     ),
     p!(
-        "sine_amplitude2",
+        SINE.amplitude[1],
         sine.amplitude[1],
-        Unit::Rad,
         "Sinusoid: joint 2 amplitude"
     ),
     p!(
-        "sine_omega1",
+        SINE.omega[0],
         sine.omega[0],
-        Unit::RadPerS,
         "Sinusoid: joint 1 angular frequency"
     ),
     p!(
-        "sine_omega2",
+        SINE.omega[1],
         sine.omega[1],
-        Unit::RadPerS,
         "Sinusoid: joint 2 angular frequency"
     ),
+    p!(SINE.phase[0], sine.phase[0], "Sinusoid: joint 1 phase"),
+    p!(SINE.phase[1], sine.phase[1], "Sinusoid: joint 2 phase"),
+    p!(SINE.offset[0], sine.offset[0], "Sinusoid: joint 1 offset"),
+    p!(SINE.offset[1], sine.offset[1], "Sinusoid: joint 2 offset"),
     p!(
-        "sine_phase1",
-        sine.phase[0],
-        Unit::Rad,
-        "Sinusoid: joint 1 phase"
-    ),
-    p!(
-        "sine_phase2",
-        sine.phase[1],
-        Unit::Rad,
-        "Sinusoid: joint 2 phase"
-    ),
-    p!(
-        "sine_offset1",
-        sine.offset[0],
-        Unit::Rad,
-        "Sinusoid: joint 1 offset"
-    ),
-    p!(
-        "sine_offset2",
-        sine.offset[1],
-        Unit::Rad,
-        "Sinusoid: joint 2 offset"
-    ),
-    p!(
-        "fourier_omega",
+        FOURIER.base_omega,
         fourier_omega,
-        Unit::RadPerS,
         "Fourier series: base angular frequency"
     ),
     p!(
-        "fourier_offset1",
+        FOURIER.offset[0],
         fourier_offset[0],
-        Unit::Rad,
         "Fourier series: joint 1 offset"
     ),
     p!(
-        "fourier_offset2",
+        FOURIER.offset[1],
         fourier_offset[1],
-        Unit::Rad,
         "Fourier series: joint 2 offset"
     ),
     coefficient!(
@@ -410,19 +387,34 @@ impl FmuModel for ReferenceFmu {
     }
 
     fn validate(&self) -> Result<(), String> {
-        if self.kind == 3 {
-            self.fourier().validate().map_err(|e| e.to_string())?;
+        match self.kind {
+            1 => self.step.validate(),
+            3 => self.fourier().validate(),
+            _ => self.sine.validate(),
         }
-        Ok(())
+        .map_err(|e| e.to_string())
+    }
+
+    fn check_state(&self, time: f64) -> Result<(), String> {
+        // The reference keeps its own copy of the instance's time (see `do_step`).
+        if self.time.to_bits() != time.to_bits() {
+            return Err(format!(
+                "the reference's time {} s is not the instance's time {} s",
+                short(self.time),
+                short(time)
+            ));
+        }
+        finite("out", &self.out)
     }
 
     fn start(&mut self, start_time: f64) {
         self.time = start_time;
     }
 
-    fn update_outputs(&mut self) {
+    fn update_outputs(&mut self) -> Result<(), String> {
         let r = self.sample(self.time);
         self.out = [r.q[0], r.q[1], r.dq[0], r.dq[1], r.ddq[0], r.ddq[1]];
+        finite("out", &self.out).map_err(|e| format!("the reference is not finite ({e})"))
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
