@@ -293,12 +293,14 @@ pub fn gauss(r2: f64) -> f64 {
 #[inline]
 fn reversal_gauss(ws: f64, d: f64, c: f64, v2: f64, abs_a: f64, a_sgn_v: f64) -> f64 {
     let vi = ws * (d * abs_a + c * a_sgn_v);
-    if vi == 0.0 {
+    let vi2 = vi * vi;
+    if vi2 > 0.0 {
+        gauss(v2 / vi2)
+    } else if vi == 0.0 || v2 > 0.0 {
+        // v_i = 0, or v_i² underflowed and v/v_i is huge.
         0.0
-    } else if v2 == 0.0 {
-        1.0
     } else {
-        gauss(v2 / (vi * vi))
+        1.0
     }
 }
 

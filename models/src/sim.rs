@@ -74,7 +74,7 @@ impl StepSettings {
 #[inline]
 pub fn rk4_step(plant: &Plant, t: f64, x: &State, tau: &Vector2<f64>, h: f64) -> State {
     let [at_start, mid, end] = [t, t + 0.5 * h, t + h].map(|s| plant.inertia_constants(s));
-    rk4_stages(plant, [&at_start, &mid, &end], x, tau, h)
+    flush_subnormal(rk4_stages(plant, [&at_start, &mid, &end], x, tau, h))
 }
 
 /// An RK4 step given the arm's constants at its start, middle and end. The masses depend
@@ -95,21 +95,25 @@ fn rk4_stages(
     let k2 = stage(mid, &(x + k1 * (0.5 * h)));
     let k3 = stage(mid, &(x + k2 * (0.5 * h)));
     let k4 = stage(end, &(x + k3 * h));
-    flush_subnormal(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0))
+    x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
 }
+
+/// How many RK4 steps [`integrate`] takes between two [`flush_subnormal`]s: often enough
+/// that subnormal values cost nothing noticeable, rarely enough that the flush costs
+/// nothing either.
+const FLUSH_EVERY: usize = 64;
 
 /// `x` with every component smaller in magnitude than the smallest normal `f64`
 /// (2.2e-308) set to 0. An arm that comes to rest under friction decays towards 0 and
 /// would otherwise settle at subnormal velocities and filtered accelerations, where every
 /// floating-point operation is many times slower (measured: 8 µs instead of 0.3 µs per
 /// RK4 step, so that one communication step of a resting plant took seconds); the change
-/// is some 300 orders of magnitude below any physical resolution.
+/// is some 300 orders of magnitude below any physical resolution. Applied after every
+/// [`FLUSH_EVERY`] steps of [`integrate`] and after every [`rk4_step`].
 #[inline]
 fn flush_subnormal(mut x: State) -> State {
     for v in x.iter_mut() {
-        if v.abs() < f64::MIN_POSITIVE {
-            *v = 0.0;
-        }
+        *v = if v.abs() < f64::MIN_POSITIVE { 0.0 } else { *v };
     }
     x
 }
@@ -143,13 +147,19 @@ pub fn integrate(plant: &Plant, t: f64, x: &State, tau: &Vector2<f64>, h: f64, n
     let rotate = |s: f64, c: f64| (s * ch + c * sh, c * ch - s * sh);
     let mut x = *x;
     let mut at_start = plant.inertia_constants_at_phase(s);
-    for _ in 0..n {
-        let (sm, cm) = rotate(s, c);
-        (s, c) = rotate(sm, cm);
-        let mid = plant.inertia_constants_at_phase(sm);
-        let end = plant.inertia_constants_at_phase(s);
-        x = rk4_stages(plant, [&at_start, &mid, &end], &x, tau, h);
-        at_start = end;
+    let mut left = n;
+    while left > 0 {
+        let chunk = left.min(FLUSH_EVERY);
+        for _ in 0..chunk {
+            let (sm, cm) = rotate(s, c);
+            (s, c) = rotate(sm, cm);
+            let mid = plant.inertia_constants_at_phase(sm);
+            let end = plant.inertia_constants_at_phase(s);
+            x = rk4_stages(plant, [&at_start, &mid, &end], &x, tau, h);
+            at_start = end;
+        }
+        x = flush_subnormal(x);
+        left -= chunk;
     }
     x
 }
