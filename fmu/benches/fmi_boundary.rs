@@ -6,6 +6,9 @@
 //! Needs the release libraries: `cargo build --release --workspace`, then
 //! `cargo bench -p scara-fmu --bench fmi_boundary`. `SCARA_FMU_LIB_DIR` overrides where
 //! the `lib<id>.so` files are looked for (default: the target directory of the bench).
+//! `SCARA_FMU_BASELINE_DIR`, a folder of FMUs packaged by another build (`scara fmu
+//! --out DIR`), adds them to the summary, timed interleaved with this build's, and their
+//! ratio: how a change moves the cost of the boundary, on the same machine load.
 #![allow(missing_docs)]
 
 use std::hint::black_box;
@@ -144,10 +147,46 @@ fn timed(f: impl FnOnce() -> f64) -> f64 {
 /// Best of 15 runs of each, interleaved so that both see the same machine load.
 fn summary() {
     let (plant, controller) = archives();
-    let (mut inside, mut through) = (f64::INFINITY, f64::INFINITY);
-    for _ in 0..15 {
+    let baseline = std::env::var_os("SCARA_FMU_BASELINE_DIR").map(|dir| {
+        let open = |id: &str| {
+            let path = PathBuf::from(&dir).join(format!("{id}.fmu"));
+            FmuArchive::open(&path).unwrap_or_else(|e| panic!("{e}"))
+        };
+        (open("ScaraPlant"), open("ScaraController"))
+    });
+    let (mut inside, mut through, mut before) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let mut ratios = Vec::new();
+    let rounds = if baseline.is_some() { 60 } else { 15 };
+    for k in 0..rounds {
         inside = inside.min(timed(in_process));
-        through = through.min(timed(|| through_fmi(&plant, &controller)));
+        if let Some((p, c)) = &baseline {
+            // Paired, in alternating order: each ratio sees one machine load.
+            let (a, b) = if k % 2 == 0 {
+                let b = timed(|| through_fmi(p, c));
+                (timed(|| through_fmi(&plant, &controller)), b)
+            } else {
+                let a = timed(|| through_fmi(&plant, &controller));
+                (a, timed(|| through_fmi(p, c)))
+            };
+            through = through.min(a);
+            before = before.min(b);
+            ratios.push(a / b);
+        } else {
+            through = through.min(timed(|| through_fmi(&plant, &controller)));
+        }
+    }
+    if baseline.is_some() {
+        ratios.sort_by(f64::total_cmp);
+        println!(
+            "FMI C interface over {rounds} paired runs: baseline FMUs best {:.2} ms, these \
+             best {:.2} ms; ratio of bests {:.3}, median ratio {:.3} (quartiles {:.3} .. {:.3})",
+            before * 1e3,
+            through * 1e3,
+            through / before,
+            ratios[rounds / 2],
+            ratios[rounds / 4],
+            ratios[3 * rounds / 4]
+        );
     }
     println!(
         "10 s sinusoid, {STEPS} communication steps: in-process {:.2} ms ({:.2} us/step), \

@@ -478,31 +478,35 @@ impl<M: FmuModel> Instance<M> {
         for (vr, value) in vrs.iter().zip(values) {
             let v = Self::variable(function, *vr, "Real")?;
             self.check_settable(function, v)?;
-            if !value.is_finite() {
-                return Err(FmuError::BadValue {
-                    function,
-                    name: v.name,
-                    value: short(*value),
-                    reason: "not finite",
-                });
-            }
-            match v.access {
+            match &v.access {
                 Access::Real {
                     set: Some(set),
-                    range,
+                    range: Some(range),
                     ..
                 } => {
-                    if let Some(range) = range {
-                        range
-                            .check_as(v.name, *value)
-                            .map_err(|e| FmuError::Model {
+                    // One comparison pair on the way of a good value (a range refuses NaN).
+                    if !range.contains(*value) {
+                        return Err(if value.is_finite() {
+                            FmuError::Model {
                                 function,
-                                message: e.to_string(),
-                            })?;
+                                message: range
+                                    .check_as(v.name, *value)
+                                    .err()
+                                    .map(|e| e.to_string())
+                                    .unwrap_or_default(),
+                            }
+                        } else {
+                            FmuError::BadValue {
+                                function,
+                                name: v.name,
+                                value: short(*value),
+                                reason: "not finite",
+                            }
+                        });
                     }
-                    setters.push((set, *value))
+                    setters.push((*set, *value))
                 }
-                _ => unreachable!("settable Reals have a setter"),
+                _ => unreachable!("settable Reals have a setter and a range"),
             }
         }
         for (set, value) in setters {

@@ -256,14 +256,16 @@ impl FmuModel for ControllerFmu {
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
-        let input = self.input();
-        let mut law = self.law;
-        law.advance(&input, h);
-        // Only PID has a state; a step that would take it out of range is not taken.
-        if let ControlLaw::Pid(p) = &law {
-            p.validate().map_err(|e| e.to_string())?;
+        // Only PID has a state (MPD and NRC advance nothing); a step that would take its
+        // integral out of range is not taken.
+        if let ControlLaw::Pid(p) = &mut self.law {
+            let before = p.integral;
+            p.advance(&ControlInput::from(self.inputs), h);
+            if let Err(e) = p.validate() {
+                p.integral = before;
+                return Err(e.to_string());
+            }
         }
-        self.law = law;
         Ok(())
     }
 }
