@@ -655,11 +655,6 @@ impl<M: FmuModel> Instance<M> {
             .ok_or_else(|| Self::not_ours(function, handle))
     }
 
-    /// Number of FMU states held (handed out and not freed).
-    pub fn states_held(&self) -> usize {
-        self.states.len()
-    }
-
     /// `fmi2GetFMUstate`: a new state for a NULL `existing`, else `existing` (one of this
     /// instance's states) overwritten in place.
     pub fn get_fmu_state(&mut self, existing: StateHandle) -> Result<StateHandle, FmuError> {
