@@ -169,7 +169,7 @@ fn invalid_robot_value_names_the_field() {
     ]);
     assert_one_line_error(&o, "m4");
     // Said once, not once per layer of the error.
-    assert_eq!(stderr(&o).matches("a mass must be positive").count(), 1);
+    assert_eq!(stderr(&o).matches("outside its range").count(), 1);
 }
 
 #[test]
@@ -181,7 +181,7 @@ fn endless_or_huge_runs_are_refused_up_front_in_short_words() {
         (&["--substep", "1e-300"][..], "1e-300"),
         (
             &["--control-period", "1e-300", "--substep", "1e-300"][..],
-            "substep",
+            "control_period",
         ),
     ] {
         let mut all = vec!["simulate"];

@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use crate::ranges::{short, with_unit, Unit};
+
 /// What can go wrong when building or running a model: bad parameters, bad files, bad
 /// settings. A simulation that runs is never an error, whatever it shows.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -15,6 +17,20 @@ pub enum ModelError {
         value: f64,
         /// Why it is rejected.
         reason: String,
+    },
+    /// A parameter or signal outside its range ([`crate::ranges`]).
+    #[error("{name} = {} is outside its range [{}, {}]{}", with_unit(*value, *unit), short(*min), short(*max), unit.suffix())]
+    OutOfRange {
+        /// The parameter's name.
+        name: String,
+        /// The rejected value.
+        value: f64,
+        /// Smallest allowed value.
+        min: f64,
+        /// Largest allowed value.
+        max: f64,
+        /// Unit of the value and the bounds.
+        unit: Unit,
     },
     /// A parameter error found in a file.
     #[error("{file}: {source}")]
@@ -89,17 +105,6 @@ impl ModelError {
             name: name.to_owned(),
             reason: reason.into(),
         }
-    }
-}
-
-/// A number as people write it: the shortest round-trip form, in exponent notation when it is
-/// very large or very small (`1e-300`, not three hundred digits), plain otherwise (`0.5`).
-pub fn short(x: f64) -> String {
-    let a = x.abs();
-    if a == 0.0 || !a.is_finite() || (1e-3..1e6).contains(&a) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
     }
 }
 

@@ -8,6 +8,7 @@ use crate::control::{ControlInput, Controller};
 use crate::dynamics::InertiaConstants;
 use crate::error::ModelError;
 use crate::plant::{angles, velocities, Plant, State};
+use crate::ranges::{Range, Unit};
 use crate::reference::Reference;
 
 /// Step sizes of a closed-loop simulation.
@@ -30,10 +31,6 @@ impl Default for StepSettings {
     }
 }
 
-/// The smallest RK4 step a simulation takes (s): far below any step the plant needs
-/// (1e-4 s is converged), and far above the steps at which a run would never end.
-pub const MIN_SUBSTEP: f64 = 1e-8;
-
 /// The most RK4 steps in one control period.
 pub const MAX_SUBSTEPS_PER_PERIOD: usize = 100_000;
 
@@ -44,24 +41,30 @@ pub const MAX_SAMPLES: usize = 10_000_000;
 /// The most RK4 steps one [`simulate`] takes: about three minutes on one core.
 pub const MAX_RK4_STEPS: f64 = 1e9;
 
+/// The range of each field of [`StepSettings`] ([`StepSettings::RANGES`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)]
+pub struct StepSettingsRanges {
+    pub control_period: Range,
+    pub substep: Range,
+}
+
 impl StepSettings {
-    /// Number of RK4 steps per control period; an error unless the substep divides the
-    /// control period (to 1e-9 relative) and both are within the documented bounds
-    /// ([`MIN_SUBSTEP`], [`MAX_SUBSTEPS_PER_PERIOD`]).
+    /// Control period from 0.1 µs to 10 s; RK4 step from 0.1 µs to 1 s. The floor is a
+    /// thousandth of the 1e-4 s default (halving which moves the angles by 8.4e-8 rad),
+    /// and it bounds the work: with the plant FMU's cap of 1e6 RK4 steps per
+    /// communication step, a step of 0.1 s still fits at the floor.
+    pub const RANGES: StepSettingsRanges = StepSettingsRanges {
+        control_period: Range::new("control_period", 1e-7, 10.0, Unit::S),
+        substep: Range::new("substep", 1e-7, 1.0, Unit::S),
+    };
+
+    /// Number of RK4 steps per control period; an error unless both are in
+    /// [`StepSettings::RANGES`] and the substep divides the control period (to 1e-9
+    /// relative).
     pub fn substeps(&self) -> Result<usize, ModelError> {
-        if !(self.control_period.is_finite() && self.control_period > 0.0) {
-            return Err(ModelError::setting("control_period", "must be positive"));
-        }
-        if !(self.substep.is_finite() && self.substep >= MIN_SUBSTEP) {
-            return Err(ModelError::setting(
-                "substep",
-                format!(
-                    "{} s: must be at least {} s",
-                    crate::short(self.substep),
-                    crate::short(MIN_SUBSTEP)
-                ),
-            ));
-        }
+        Self::RANGES.control_period.check(self.control_period)?;
+        Self::RANGES.substep.check(self.substep)?;
         let ratio = self.control_period / self.substep;
         if ratio > MAX_SUBSTEPS_PER_PERIOD as f64 * (1.0 + 1e-9) {
             return Err(ModelError::setting(
@@ -93,7 +96,7 @@ impl StepSettings {
 #[inline]
 pub fn rk4_step(plant: &Plant, t: f64, x: &State, tau: &Vector2<f64>, h: f64) -> State {
     let [at_start, mid, end] = [t, t + 0.5 * h, t + h].map(|s| plant.inertia_constants(s));
-    rk4_stages(plant, [&at_start, &mid, &end], x, tau, h)
+    flush_subnormal(rk4_stages(plant, [&at_start, &mid, &end], x, tau, h))
 }
 
 /// An RK4 step given the arm's constants at its start, middle and end. The masses depend
@@ -115,6 +118,26 @@ fn rk4_stages(
     let k3 = stage(mid, &(x + k2 * (0.5 * h)));
     let k4 = stage(end, &(x + k3 * h));
     x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+}
+
+/// How many RK4 steps [`integrate`] takes between two [`flush_subnormal`]s: often enough
+/// that subnormal values cost nothing noticeable, rarely enough that the flush costs
+/// nothing either.
+const FLUSH_EVERY: usize = 64;
+
+/// `x` with every component smaller in magnitude than the smallest normal `f64`
+/// (2.2e-308) set to 0. An arm that comes to rest under friction decays towards 0 and
+/// would otherwise settle at subnormal velocities and filtered accelerations, where every
+/// floating-point operation is many times slower (measured: 8 µs instead of 0.3 µs per
+/// RK4 step, so that one communication step of a resting plant took seconds); the change
+/// is some 300 orders of magnitude below any physical resolution. Applied after every
+/// [`FLUSH_EVERY`] steps of [`integrate`] and after every [`rk4_step`].
+#[inline]
+fn flush_subnormal(mut x: State) -> State {
+    for v in x.iter_mut() {
+        *v = if v.abs() < f64::MIN_POSITIVE { 0.0 } else { *v };
+    }
+    x
 }
 
 /// `(sin θ, cos θ)` given `(sin θ0, cos θ0)`: by the angle-addition formula with a series
@@ -146,13 +169,19 @@ pub fn integrate(plant: &Plant, t: f64, x: &State, tau: &Vector2<f64>, h: f64, n
     let rotate = |s: f64, c: f64| (s * ch + c * sh, c * ch - s * sh);
     let mut x = *x;
     let mut at_start = plant.inertia_constants_at_phase(s);
-    for _ in 0..n {
-        let (sm, cm) = rotate(s, c);
-        (s, c) = rotate(sm, cm);
-        let mid = plant.inertia_constants_at_phase(sm);
-        let end = plant.inertia_constants_at_phase(s);
-        x = rk4_stages(plant, [&at_start, &mid, &end], &x, tau, h);
-        at_start = end;
+    let mut left = n;
+    while left > 0 {
+        let chunk = left.min(FLUSH_EVERY);
+        for _ in 0..chunk {
+            let (sm, cm) = rotate(s, c);
+            (s, c) = rotate(sm, cm);
+            let mid = plant.inertia_constants_at_phase(sm);
+            let end = plant.inertia_constants_at_phase(s);
+            x = rk4_stages(plant, [&at_start, &mid, &end], &x, tau, h);
+            at_start = end;
+        }
+        x = flush_subnormal(x);
+        left -= chunk;
     }
     x
 }
@@ -594,7 +623,7 @@ mod tests {
                 substep,
             };
             let e = run(steps, 1.0).unwrap_err().to_string();
-            assert!(e.contains("substep"), "{e}");
+            assert!(e.contains("substep") || e.contains("control_period"), "{e}");
         }
         // 10⁵ s at 1 s periods of 10⁴ steps each: 10⁹ steps allowed; 2·10⁵ s is not.
         let long = StepSettings {
