@@ -195,21 +195,35 @@ fn endless_or_huge_runs_are_refused_up_front_in_short_words() {
 
 #[test]
 fn a_run_that_leaves_the_finite_range_fails_and_writes_nothing() {
-    let dir = scratch("nonfinite");
-    let traj = dir.join("traj.csv");
-    fs::write(&traj, "time,qd1,qd2\n0,0,0\n1,1e200,0\n2,0,0\n").unwrap();
+    // Every value in range, but a stiff arm (1e4 N·m·s/rad of viscous friction on grams)
+    // that RK4 at the default step cannot follow: the run is refused, not printed as NaN.
+    let dir = scratch("stiff");
+    let robot = dir.join("robot.toml");
+    fs::write(
+        &robot,
+        "m1 = 0.001\nm2 = 0.001\nm3 = 0.001\nm4 = 0.001\nI1 = 1e-6\nI2 = 1e-6\n\
+         [friction]\nfv1 = 1e4\nfv2 = 1e4\n",
+    )
+    .unwrap();
     let out = dir.join("run.csv");
     let o = scara(&[
         "simulate",
-        "--trajectory",
-        traj.to_str().unwrap(),
+        "--robot",
+        robot.to_str().unwrap(),
         "--duration",
-        "2",
+        "1",
+        "--uncertainty",
+        "none",
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_one_line_error(&o, "finite");
+    assert_one_line_error(&o, "left the finite range");
     assert!(!out.exists());
+    // A replayed trajectory beyond the signal ranges is refused before the run.
+    let traj = dir.join("traj.csv");
+    fs::write(&traj, "time,qd1,qd2\n0,0,0\n1e-9,1000,0\n2,1000,0\n").unwrap();
+    let o = scara(&["simulate", "--trajectory", traj.to_str().unwrap()]);
+    assert_one_line_error(&o, "dqd1");
 }
 
 #[test]

@@ -337,11 +337,45 @@ impl TabulatedTrajectory {
                 "time must be strictly increasing",
             ));
         }
+        for (k, &t) in time.iter().enumerate() {
+            crate::ranges::TIME.check_as("time", t)?;
+            crate::ranges::ANGLE.check_as("qd1", q1[k])?;
+            crate::ranges::ANGLE.check_as("qd2", q2[k])?;
+        }
         let splines = [
             CubicSpline::natural(&time, &q1),
             CubicSpline::natural(&time, &q2),
         ];
-        Ok(Self { time, splines })
+        let trajectory = Self { time, splines };
+        trajectory.check_derivatives()?;
+        Ok(trajectory)
+    }
+
+    /// The spline's velocity and acceleration must stay in the ranges a controller
+    /// accepts (a jump of 1e3 rad in 1e-9 s would not): checked at every sample and
+    /// half-way between samples, where a cubic segment's derivatives peak or nearly so.
+    fn check_derivatives(&self) -> Result<(), ModelError> {
+        let t = &self.time;
+        let points = t
+            .iter()
+            .copied()
+            .chain(t.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+        for at in points {
+            for (i, spline) in self.splines.iter().enumerate() {
+                let (_, v, a) = spline.eval(t, at);
+                let (vn, an) = (["dqd1", "dqd2"][i], ["ddqd1", "ddqd2"][i]);
+                crate::ranges::VELOCITY
+                    .check_as(vn, v)
+                    .and_then(|()| crate::ranges::ACCELERATION.check_as(an, a))
+                    .map_err(|e| {
+                        ModelError::setting(
+                            "trajectory",
+                            format!("at t = {} s the replayed {e}", crate::short(at)),
+                        )
+                    })?;
+            }
+        }
+        Ok(())
     }
 
     /// Read a CSV with a header containing `time`, `qd1`, `qd2` (s, rad); other columns are
@@ -624,6 +658,17 @@ mod tests {
     fn spline_rejects_time_going_back() {
         let e = TabulatedTrajectory::new(vec![0.0, 1.0, 1.0], vec![0.0; 3], vec![0.0; 3]);
         assert!(e.is_err());
+    }
+
+    #[test]
+    fn a_trajectory_beyond_the_signal_ranges_is_refused() {
+        let big = TabulatedTrajectory::new(vec![0.0, 1.0], vec![0.0, 1e200], vec![0.0; 2]);
+        assert!(big.unwrap_err().to_string().contains("qd1"));
+        // 1e3 rad in 1e-9 s: finite angles, an absurd velocity.
+        let jump =
+            TabulatedTrajectory::new(vec![0.0, 1e-9, 1.0], vec![0.0, 1e3, 1e3], vec![0.0; 3]);
+        let e = jump.unwrap_err().to_string();
+        assert!(e.contains("dqd1") && e.contains("outside its range"), "{e}");
     }
 
     #[test]

@@ -143,7 +143,7 @@ impl Scenario {
             self.x0,
             self.duration,
         )
-        .context("simulation settings")
+        .context("simulation")
     }
 }
 
