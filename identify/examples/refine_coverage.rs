@@ -28,14 +28,15 @@ fn main() {
             ..FitSettings::default()
         };
         let start = std::time::Instant::now();
-        let (report, _, _) = identify(
+        let report = identify(
             std::slice::from_ref(&log),
             None,
             &RobotParams::default(),
             &settings,
             &|_, _| {},
         )
-        .expect("fit");
+        .expect("fit")
+        .report;
         let r = report.refinement.as_ref().expect("refined");
         let mut inside = 0;
         println!(

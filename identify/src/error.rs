@@ -1,7 +1,7 @@
 //! The one error type of the identification crate.
 //!
 //! `Err` is for bad input and bad settings only. A fit that runs but does not converge is
-//! a [`crate::fit::FitStatus`] in its report, never an error.
+//! a [`crate::report::FitStatus`] in its report, never an error.
 
 use scara_models::ModelError;
 use thiserror::Error;

@@ -4,13 +4,14 @@
 
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
-use nalgebra::{SMatrix, Vector2};
+use nalgebra::{DMatrix, SMatrix, Vector2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use scara_models::{FourierSeries, GaussianForm, Reference, RobotParams, SignFunction};
 
 use crate::error::IdentifyError;
+use crate::params::{friction_slots, mass_slots, NL};
 use crate::regressor::{friction_columns, MassRegressor, NonlinearParams};
 
 /// What an excitation must satisfy.
@@ -152,7 +153,7 @@ impl Design<'_> {
     /// Condition number of the column-scaled regressor of `[m1, m2, m4, fc, fs, fv]`
     /// along the grid, friction at the robot's nominal `ωs, d, c, l`.
     fn condition(&self, series: &FourierSeries) -> f64 {
-        let mut g = SMatrix::<f64, 9, 9>::zeros();
+        let mut g = SMatrix::<f64, NL, NL>::zeros();
         let period = 2.0 * std::f64::consts::PI / self.grid.omega;
         let n = self.grid.sin.len();
         for j in 0..n {
@@ -166,28 +167,24 @@ impl Design<'_> {
                     r.dq[i],
                     r.ddq[i],
                 );
-                let mut row = [0.0; 9];
-                row[0] = y[0][i];
-                row[1] = y[1][i];
-                row[2] = y[2][i];
-                row[3 + 3 * i] = pc;
-                row[4 + 3 * i] = ps;
-                row[5 + 3 * i] = r.dq[i];
-                for p in 0..9 {
-                    for q in 0..9 {
+                let mut row = [0.0; NL];
+                for (j, slot) in mass_slots().into_iter().enumerate() {
+                    row[slot] = y[j][i];
+                }
+                let [coulomb, stat, viscous] = friction_slots(i);
+                row[coulomb] = pc;
+                row[stat] = ps;
+                row[viscous] = r.dq[i];
+                for p in 0..NL {
+                    for q in 0..NL {
                         g[(p, q)] += row[p] * row[q];
                     }
                 }
             }
         }
-        let d = nalgebra::SVector::<f64, 9>::from_fn(|k, _| 1.0 / g[(k, k)].max(1e-300).sqrt());
-        let scaled = SMatrix::<f64, 9, 9>::from_fn(|p, q| g[(p, q)] * d[p] * d[q]);
-        let eig = scaled.symmetric_eigenvalues();
-        if eig.min() <= 0.0 {
-            1e12
-        } else {
-            (eig.max() / eig.min()).sqrt()
-        }
+        // A singular design is as bad as any: capped so that the search's ln stays finite.
+        crate::stats::scaled_condition_number(&DMatrix::from_column_slice(NL, NL, g.as_slice()))
+            .min(1e12)
     }
 }
 

@@ -13,31 +13,39 @@
 //! use scara_identify::{identify, ExperimentLog, FitSettings, LogOptions};
 //! use scara_models::RobotParams;
 //! let log = ExperimentLog::read("run1.csv".as_ref(), &LogOptions::default())?;
-//! let (report, _, _) = identify(&[log], None, &RobotParams::default(), &FitSettings::default(), &|_, _| {})?;
-//! println!("m4 = {:.3} ± {:.3} kg", report.estimate.linear[2], report.parameter("m4").unwrap().std_error);
+//! let fitted = identify(&[log], None, &RobotParams::default(), &FitSettings::default(), &|_, _| {})?;
+//! let m4 = fitted.report.parameter("m4").unwrap();
+//! println!("m4 = {:.3} ± {:.3} {}", m4.value, m4.std_error, m4.unit);
 //! # Ok::<(), scara_identify::IdentifyError>(())
 //! ```
 #![forbid(unsafe_code)]
 
+pub mod dataset;
 pub mod error;
 pub mod excite;
 pub mod filter;
 pub mod fit;
+pub mod linear;
 pub mod lm;
 pub mod log;
 pub mod output;
+pub mod params;
 pub mod refine;
 pub mod regressor;
+pub mod report;
+pub mod search;
+pub mod stats;
 pub mod synth;
 
+pub use dataset::{Dataset, TorqueComparison};
 pub use error::IdentifyError;
 pub use excite::{design, Excitation, ExciteSettings};
-pub use fit::{
-    fit, fit_with_progress, identify, Dataset, Estimate, FitReport, FitSettings, FitStatus,
-    OuterSearch, ParameterEstimate, TorqueComparison, PARAM_NAMES,
-};
+pub use fit::{fit, fit_with_progress, identify, FitSettings, Identification, Progress};
 pub use log::{ColumnMap, CurrentScaling, ExperimentLog, LogOptions};
 pub use output::{fitted_params, fitted_toml};
+pub use params::{Estimate, Parameter, ParameterSpec, PARAMETERS, PARAM_NAMES, PARAM_UNITS};
 pub use refine::{refine, RefineSettings, Refinement};
 pub use regressor::NonlinearParams;
+pub use report::{FitReport, FitStatus, ParameterEstimate};
+pub use search::{default_starts, OuterSearch, SearchRun};
 pub use synth::{demo_truth, standard_excitation, synthesize, SynthSettings};

@@ -243,15 +243,11 @@ impl LevenbergMarquardt {
         m: usize,
         tol: f64,
     ) -> bool {
-        let n = a.nrows();
-        let d = DVector::<f64>::from_fn(n, |k, _| 1.0 / a[(k, k)].max(1e-300).sqrt());
-        let scaled = DMatrix::<f64>::from_fn(n, n, |p, q| a[(p, q)] * d[p] * d[q]);
-        let Some(ch) = scaled.cholesky() else {
+        let Some(inv) = crate::stats::scaled_cholesky_inverse(a) else {
             return false;
         };
-        let inv = ch.inverse();
         let sigma2 = 2.0 * cost / m.max(1) as f64;
-        (0..n).all(|k| step[k].abs() <= tol * (inv[(k, k)] * sigma2).sqrt() * d[k])
+        (0..a.nrows()).all(|k| step[k].abs() <= tol * (inv[(k, k)] * sigma2).sqrt())
     }
 }
 

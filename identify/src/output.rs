@@ -4,12 +4,12 @@ use scara_models::FittedParams;
 use toml::{Table, Value};
 
 use crate::error::IdentifyError;
-use crate::fit::{FitReport, PARAM_NAMES};
+use crate::params::PARAM_NAMES;
+use crate::report::FitReport;
 
 /// The fitted parameters in the format of [`FittedParams`]: every value at the top level,
 /// the statistics in a `[fit]` table that the model ignores.
 pub fn fitted_params(report: &FitReport) -> FittedParams {
-    let v = report.estimate.values();
     let mut fit = Table::new();
     fit.insert("status".into(), Value::String(report.status.name()));
     fit.insert(
@@ -77,13 +77,8 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
         if p.at_bound {
             t.insert("at_bound".into(), Value::Boolean(true));
         }
-        if p.name == "m1" {
-            t.insert(
-                "note".into(),
-                Value::String(
-                    "weakly identifiable: m1 enters only through a, with sensitivity c1^2".into(),
-                ),
-            );
+        if let Some(note) = p.spec().note {
+            t.insert("note".into(), Value::String(note.into()));
         }
         fit.insert(p.name.into(), Value::Table(t));
     }
@@ -116,21 +111,9 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
     corr.insert("matrix".into(), Value::Array(rows));
     fit.insert("correlation".into(), Value::Table(corr));
     FittedParams {
-        m1: Some(v[0]),
-        m2: Some(v[1]),
-        m4: Some(v[2]),
-        fc1: Some(v[3]),
-        fc2: Some(v[4]),
-        fs1: Some(v[5]),
-        fs2: Some(v[6]),
-        fv1: Some(v[7]),
-        fv2: Some(v[8]),
-        ws: Some(v[9]),
-        d: Some(v[10]),
-        c: Some(v[11]),
-        l: Some(v[12]),
         gaussian: Some(report.gaussian),
         fit: Some(fit),
+        ..report.estimate.fitted()
     }
 }
 

@@ -32,7 +32,7 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use nalgebra::{DMatrix, DVector, Vector2};
+use nalgebra::{DMatrix, Vector2};
 use scara_models::sim::integrate;
 use scara_models::{
     state, ControlInput, ControlLaw, ControlLawKind, Controller, MassUncertainty, NominalModel,
@@ -41,12 +41,12 @@ use scara_models::{
 
 use crate::error::IdentifyError;
 use crate::filter::LowPass;
-use crate::fit::{
-    Estimate, FitReport, FitStatus, ParameterEstimate, Progress, NP, PARAM_NAMES, PARAM_UNITS,
-};
+use crate::fit::Progress;
 use crate::lm::{self, Residuals};
 use crate::log::ExperimentLog;
-use crate::regressor::NonlinearParams;
+use crate::params::{Estimate, Parameter, NP, PARAMETERS};
+use crate::report::{FitReport, FitStatus, ParameterEstimate};
+use crate::stats;
 
 /// How the refinement simulates the experiment and searches.
 #[derive(Debug, Clone, PartialEq)]
@@ -302,8 +302,8 @@ fn quantise(q: f64, counts: Option<u64>) -> f64 {
     }
 }
 
-/// The output-error problem in `u` = the 13 values of [`PARAM_NAMES`] with `ln ωs` in
-/// place of `ωs`; residuals are position and torque errors divided by per-channel scales.
+/// The output-error problem in `u` = the 13 values in report order, each through its
+/// transform of the parameter table (`ln ωs` in place of `ωs`); residuals are position and torque errors divided by per-channel scales.
 struct OutputError<'a> {
     experiments: &'a [Experiment],
     robot: &'a RobotParams,
@@ -316,22 +316,19 @@ struct OutputError<'a> {
 }
 
 fn to_u(e: &Estimate) -> Vec<f64> {
-    let mut u = e.values().to_vec();
-    u[9] = u[9].ln();
-    u
+    PARAMETERS
+        .iter()
+        .zip(e.values())
+        .map(|(p, v)| p.transform.forward(v))
+        .collect()
 }
 
 fn from_u(u: &[f64]) -> Estimate {
-    // [m1, m2, m4, fc1, fc2, fs1, fs2, fv1, fv2, ln ws, d, c, l] → Estimate.
-    Estimate {
-        linear: [u[0], u[1], u[2], u[3], u[5], u[7], u[4], u[6], u[8]],
-        nonlinear: NonlinearParams {
-            ws: u[9].exp(),
-            d: u[10],
-            c: u[11],
-            l: u[12],
-        },
+    let mut values = [0.0; NP];
+    for ((v, p), x) in values.iter_mut().zip(&PARAMETERS).zip(u) {
+        *v = p.transform.inverse(*x);
     }
+    Estimate::from_values(&values)
 }
 
 impl OutputError<'_> {
@@ -389,70 +386,6 @@ impl Residuals for OutputError<'_> {
         // Wide enough to step over the remaining roughness of the closed loop.
         1e-3 * u[k].abs().max(1e-2)
     }
-}
-
-/// Sandwich covariance `H⁻¹ S H⁻¹` of a least-squares estimate whose residuals are
-/// serially correlated, `H = JᵀJ`, with the long-run covariance `S` of the score
-/// `Σₜ gₜ`, `gₜ = Σ_c J_{tc} r_{tc}` (the `channels` rows of sample `t`), estimated per
-/// experiment by overlapping batch means over windows of `block[e]` samples (Meketon &
-/// Schmeiser 1984; asymptotically a Bartlett-kernel HAC estimate, and far less variable
-/// than disjoint blocks when the windows must be long). Experiments are independent: their
-/// `S` add. `None` if `H` is singular.
-fn overlapping_batch_means_covariance(
-    jac: &[Vec<f64>],
-    residual: &[f64],
-    channels: usize,
-    lengths: &[usize],
-    block: &[usize],
-) -> Option<DMatrix<f64>> {
-    let np = jac.len();
-    let hess = DMatrix::<f64>::from_fn(np, np, |a, b| {
-        jac[a].iter().zip(&jac[b]).map(|(x, y)| x * y).sum()
-    });
-    let mut meat = DMatrix::<f64>::zeros(np, np);
-    let mut row0 = 0;
-    for (&n, &b) in lengths.iter().zip(block) {
-        // Prefix sums of the score, sample by sample.
-        let mut prefix = DMatrix::<f64>::zeros(np, n + 1);
-        for t in 0..n {
-            for k in 0..np {
-                let g: f64 = (0..channels)
-                    .map(|c| {
-                        let row = row0 + t * channels + c;
-                        jac[k][row] * residual[row]
-                    })
-                    .sum();
-                prefix[(k, t + 1)] = prefix[(k, t)] + g;
-            }
-        }
-        row0 += n * channels;
-        let b = b.clamp(1, n);
-        let windows = n - b + 1;
-        let mean = prefix.column(n) / n as f64;
-        let mut s = DMatrix::<f64>::zeros(np, np);
-        let mut d = DVector::<f64>::zeros(np);
-        for j in 0..windows {
-            for k in 0..np {
-                d[k] = prefix[(k, j + b)] - prefix[(k, j)] - b as f64 * mean[k];
-            }
-            s.ger(1.0, &d, &d, 1.0);
-        }
-        // Long-run covariance per sample, with the OBM bias correction n/(n − b).
-        let per_sample = s / (windows as f64 * b as f64) * (n as f64 / (n - b).max(1) as f64);
-        meat += per_sample * n as f64;
-    }
-    let scale = DVector::<f64>::from_fn(np, |k, _| {
-        let v = hess[(k, k)];
-        if v > 0.0 {
-            1.0 / v.sqrt()
-        } else {
-            0.0
-        }
-    });
-    let scaled = DMatrix::<f64>::from_fn(np, np, |a, b| hess[(a, b)] * scale[a] * scale[b]);
-    let inv = scaled.cholesky()?.inverse();
-    let inv = DMatrix::<f64>::from_fn(np, np, |a, b| inv[(a, b)] * scale[a] * scale[b]);
-    Some(&inv * meat * &inv)
 }
 
 fn rms(x: &[f64]) -> f64 {
@@ -517,9 +450,15 @@ pub fn refine(
         .iter()
         .map(|e| ((block_seconds / e.dt).round() as usize).clamp(1, e.reference.len() / 4))
         .collect();
+    // Output errors under a closed loop are correlated for seconds: a sandwich whose
+    // middle is an overlapping-batch-means estimate over windows of `blocks` samples.
     let covariance = move |jac: &[Vec<f64>], residual: &[f64]| -> Option<DMatrix<f64>> {
         if jac.len() == NP && residual.len() == 4 * lengths.iter().sum::<usize>() {
-            overlapping_batch_means_covariance(jac, residual, 4, &lengths, &blocks)
+            let hess = DMatrix::<f64>::from_fn(NP, NP, |a, b| {
+                jac[a].iter().zip(&jac[b]).map(|(x, y)| x * y).sum()
+            });
+            let meat = stats::overlapping_batch_means(jac, residual, 4, &lengths, &blocks);
+            stats::sandwich(&hess, &meat)
         } else {
             None
         }
@@ -545,12 +484,15 @@ pub fn refine(
         &evaluations,
     );
     // The d/c convention: the same torques with c ≥ d.
-    let mut u = m.u.clone();
-    let swapped_dc = u[10] > u[11];
-    if swapped_dc {
-        u.swap(10, 11);
-    }
-    let estimate = from_u(&u);
+    let found = from_u(&m.u);
+    let (nonlinear, swapped_dc) = found.nonlinear.canonical();
+    let estimate = Estimate { nonlinear, ..found };
+    // The search vector of the canonical estimate (re-encoded only where it changed).
+    let u = if swapped_dc {
+        to_u(&estimate)
+    } else {
+        m.u.clone()
+    };
     // Statistics from the Jacobian at the optimum (batch-means sandwich, as in the
     // separable fit: output errors are strongly correlated in time).
     let op = lm::NumericProblem::new(&problem, settings.threads, &evaluations);
@@ -559,26 +501,18 @@ pub fn refine(
     let residual = problem.residuals(&u).unwrap_or_default();
     let cov = covariance(&jac, &residual);
     let values = estimate.values();
-    let parameters: Vec<ParameterEstimate> = (0..NP)
-        .map(|k| {
-            let var = cov.as_ref().map_or(f64::INFINITY, |c| c[(k, k)].max(0.0));
-            // ωs was searched as ln ωs: σ(ωs) = ωs σ(ln ωs).
-            let se = if k == 9 {
-                values[9] * var.sqrt()
-            } else {
-                var.sqrt()
-            };
-            ParameterEstimate {
-                name: PARAM_NAMES[k],
-                unit: PARAM_UNITS[k],
-                value: values[k],
-                std_error: se,
-                ci95: (values[k] - 1.96 * se, values[k] + 1.96 * se),
-                at_bound: false,
-            }
+    let se_u = stats::standard_errors(cov.as_ref(), NP);
+    let parameters: Vec<ParameterEstimate> = Parameter::ALL
+        .iter()
+        .map(|&p| {
+            // A parameter searched through a transform (ln ωs) has its standard error
+            // carried back to its own unit.
+            let k = p.index();
+            let se = p.spec().transform.std_error(values[k], se_u[k]);
+            ParameterEstimate::new(p, values[k], se, false)
         })
         .collect();
-    let correlation = crate::fit::correlation_matrix(cov.as_ref());
+    let correlation = stats::correlation_matrix(cov.as_ref(), NP);
     let end = problem.errors(&u).unwrap_or_default();
     let (q1, t1) = channel_rms(&end);
     progress("refine", 1.0);

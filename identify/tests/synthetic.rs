@@ -51,8 +51,9 @@ fn fit_recovers_the_truth_with_honest_intervals() {
 
     let settings = FitSettings::default();
     let nominal = RobotParams::default();
-    let (report, _, _) =
-        identify(&[train], Some(&validation), &nominal, &settings, &|_, _| {}).unwrap();
+    let report = identify(&[train], Some(&validation), &nominal, &settings, &|_, _| {})
+        .unwrap()
+        .report;
     assert_eq!(report.status, FitStatus::Converged, "{:?}", report.runs);
     assert_eq!(report.residuals, 2 * (20_001 - 2 * 250));
 
@@ -174,14 +175,15 @@ fn swapped_d_and_c_are_reported_under_the_convention() {
         robust_rounds: 0,
         ..FitSettings::default()
     };
-    let (report, _, _) = identify(
+    let report = identify(
         &[log],
         None,
         &RobotParams::default(),
         &fit_settings,
         &|_, _| {},
     )
-    .unwrap();
+    .unwrap()
+    .report;
     let p = report.estimate.nonlinear;
     assert!(p.c >= p.d, "convention c ≥ d: {p:?}");
     assert!(
@@ -209,14 +211,15 @@ fn refinement_moves_the_friction_shape_towards_the_truth() {
         refine: Some(RefineSettings::default()),
         ..FitSettings::default()
     };
-    let (report, _, _) = identify(
+    let report = identify(
         std::slice::from_ref(&log),
         None,
         &RobotParams::default(),
         &settings,
         &|_, _| {},
     )
-    .unwrap();
+    .unwrap()
+    .report;
     let refinement = report.refinement.as_ref().expect("refined");
     let t = Estimate::of(&truth).values();
     let (before, after) = (refinement.separable.values(), report.estimate.values());

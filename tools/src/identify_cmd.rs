@@ -11,7 +11,7 @@ use nalgebra::Vector2;
 use scara_identify::{
     demo_truth, design, fitted_params, fitted_toml, identify, standard_excitation, synthesize,
     ColumnMap, CurrentScaling, ExciteSettings, ExperimentLog, FitReport, FitSettings, FitStatus,
-    LogOptions, RefineSettings, SynthSettings, TorqueComparison, PARAM_NAMES,
+    Identification, LogOptions, RefineSettings, SynthSettings, TorqueComparison, PARAM_NAMES,
 };
 use scara_models::{ControlLaw, Pid, RobotParams};
 
@@ -232,7 +232,11 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
     };
     let result = identify(&logs, validation.as_ref(), &robot, &settings, &progress);
     bar.finish_and_clear();
-    let (report, data, held_out) = result?;
+    let Identification {
+        report,
+        data,
+        held_out,
+    } = result?;
     let text = fitted_toml(&fitted_params(&report))?;
     write_bytes(&args.out, text.as_bytes())?;
     println!("{}", summary(&report));
@@ -338,8 +342,8 @@ fn report_markdown(
     s += "| parameter | value | std. error | 95 % interval | unit | note |\n|---|---|---|---|---|---|\n";
     for p in &report.parameters {
         let mut note = Vec::new();
-        if p.name == "m1" {
-            note.push("weakly identifiable (enters only through a, sensitivity c1²)");
+        if let Some(n) = p.spec().note {
+            note.push(n);
         }
         if p.at_bound {
             note.push("at a bound; interval ignores it");

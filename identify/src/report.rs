@@ -1,0 +1,115 @@
+//! What a fit reports: its status, the estimate, each parameter with its uncertainty,
+//! correlations and the figures that tell how far to trust them.
+
+use nalgebra::DMatrix;
+use scara_models::GaussianForm;
+
+use crate::params::{Estimate, Parameter, ParameterSpec};
+use crate::refine::Refinement;
+use crate::search::SearchRun;
+
+/// How the fit ended. Not converging is a status of the result, not an error.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FitStatus {
+    /// The polishing search met its tolerance and the linear step solved.
+    Converged,
+    /// The search ran out of iterations before meeting the tolerance.
+    MaxIterations,
+    /// The bounded least-squares step failed at the optimum (clarabel's status).
+    LinearStepFailed(String),
+}
+
+impl FitStatus {
+    /// Short name for files and reports.
+    pub fn name(&self) -> String {
+        match self {
+            FitStatus::Converged => "converged".to_owned(),
+            FitStatus::MaxIterations => "max-iterations".to_owned(),
+            FitStatus::LinearStepFailed(s) => format!("linear-step-failed ({s})"),
+        }
+    }
+}
+
+/// One parameter of the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParameterEstimate {
+    /// Which parameter (its row of [`crate::params::PARAMETERS`]).
+    pub parameter: Parameter,
+    /// Name as in MODEL.md.
+    pub name: &'static str,
+    /// Unit.
+    pub unit: &'static str,
+    /// Estimate.
+    pub value: f64,
+    /// Standard error (batch-means sandwich estimate).
+    pub std_error: f64,
+    /// 95 % confidence interval `value ± 1.96 std_error`.
+    pub ci95: (f64, f64),
+    /// A bound (`m ≥ 0`, `fc ≥ 0`, `fs ≥ fc`, `fv ≥ 0`) is active: the interval ignores it.
+    pub at_bound: bool,
+}
+
+impl ParameterEstimate {
+    /// The estimate `value ± 1.96 std_error` of `parameter`.
+    pub fn new(parameter: Parameter, value: f64, std_error: f64, at_bound: bool) -> Self {
+        let spec = parameter.spec();
+        Self {
+            parameter,
+            name: spec.name,
+            unit: spec.unit,
+            value,
+            std_error,
+            ci95: (value - 1.96 * std_error, value + 1.96 * std_error),
+            at_bound,
+        }
+    }
+
+    /// The parameter's row of the table (unit, bound, note).
+    pub fn spec(&self) -> &'static ParameterSpec {
+        self.parameter.spec()
+    }
+
+    /// Standard error relative to the value.
+    pub fn relative_error(&self) -> f64 {
+        self.std_error / self.value.abs().max(1e-12)
+    }
+}
+
+/// Everything a fit tells.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitReport {
+    /// How it ended.
+    pub status: FitStatus,
+    /// The estimate (with the `c ≥ d` convention applied).
+    pub estimate: Estimate,
+    /// Parameters with their uncertainty, in the order of [`crate::params::PARAM_NAMES`].
+    pub parameters: Vec<ParameterEstimate>,
+    /// Correlation matrix of the estimates, same order.
+    pub correlation: DMatrix<f64>,
+    /// Condition number of the column-scaled linear regressor at the optimum.
+    pub condition_number: f64,
+    /// RMS of the filtered torque residual per joint on the fitted logs (N·m).
+    pub rms: [f64; 2],
+    /// The same on the validation log, if one was given.
+    pub validation_rms: Option<[f64; 2]>,
+    /// Whether the search ended with `d > c` and the two were swapped (same torques).
+    pub swapped_dc: bool,
+    /// The form of the Gaussian reversal term fitted (the robot description's).
+    pub gaussian: GaussianForm,
+    /// Residuals fitted (both joints).
+    pub residuals: usize,
+    /// Cost evaluations of the outer search.
+    pub evaluations: usize,
+    /// The multi-start runs, in the order of the starts.
+    pub runs: Vec<SearchRun>,
+    /// The output-error refinement, if one was run: then the estimate, parameters and
+    /// correlations above are the refinement's, and this holds what it started from.
+    pub refinement: Option<Refinement>,
+}
+
+impl FitReport {
+    /// The estimate of parameter `name`.
+    pub fn parameter(&self, name: &str) -> Option<&ParameterEstimate> {
+        self.parameters.iter().find(|p| p.name == name)
+    }
+}

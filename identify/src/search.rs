@@ -1,0 +1,322 @@
+//! The outer search of the separable fit over the nonlinear parameters `ωs, d, c, l`:
+//! several starts (the projected cost has local minima), the best polished to
+//! convergence, then rounds of robust (Huber) reweighting, each searched again.
+//!
+//! The search variable `u` holds each nonlinear parameter through its transform of the
+//! parameter table (`ln ωs`) and folds the non-negative ones to `|·|`, so that the
+//! search needs no bounds: `ωs > 0`, `d, c, l ≥ 0` hold by construction.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use argmin::core::{CostFunction, Executor, State, TerminationReason, TerminationStatus};
+use argmin::solver::neldermead::NelderMead;
+
+use crate::dataset::Dataset;
+use crate::fit::{FitSettings, Progress};
+use crate::lm::{self, Residuals};
+use crate::params::{nonlinear_parameters, Bound, Estimate, Slot, Transform, NN};
+use crate::regressor::NonlinearParams;
+
+/// How the outer search over `ωs, d, c, l` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OuterSearch {
+    /// Levenberg–Marquardt on the projected residual (variable projection: the linear
+    /// parameters are re-solved at every evaluation), its Jacobian by forward
+    /// differences: five residual evaluations per iteration.
+    #[default]
+    LevenbergMarquardt,
+    /// Nelder–Mead on the projected cost: no derivatives, many more evaluations. Kept
+    /// for comparison.
+    NelderMead,
+}
+
+/// Starting points spread over plausible `ωs` (0.01–0.1 rad/s), `d + c`, `|d − c|` and `l`.
+pub fn default_starts() -> Vec<NonlinearParams> {
+    [
+        [0.03, 1.0, 2.0, 0.2],
+        [0.08, 0.5, 1.5, 0.5],
+        [0.015, 1.5, 3.5, 0.1],
+        [0.05, 2.0, 2.5, 0.3],
+    ]
+    .into_iter()
+    .map(NonlinearParams::from_array)
+    .collect()
+}
+
+/// Range of a log-searched variable: keeps `exp` finite and `ωs` within 6e-6 to 20 rad/s.
+const LOG_RANGE: (f64, f64) = (-12.0, 3.0);
+
+/// The nonlinear parameters at search variable `u`.
+fn decode(u: &[f64]) -> NonlinearParams {
+    let mut p = [0.0; NN];
+    for (k, spec) in nonlinear_parameters().iter().enumerate() {
+        p[k] = match (spec.transform, spec.bound) {
+            (Transform::Log, _) => Transform::Log.inverse(u[k].clamp(LOG_RANGE.0, LOG_RANGE.1)),
+            (Transform::Identity, Bound::NonNegative) => u[k].abs(),
+            (Transform::Identity, _) => u[k],
+        };
+    }
+    NonlinearParams::from_array(p)
+}
+
+/// The search variable of `p`.
+fn encode(p: &NonlinearParams) -> Vec<f64> {
+    nonlinear_parameters()
+        .iter()
+        .zip(p.to_array())
+        .map(|(spec, v)| spec.transform.forward(v))
+        .collect()
+}
+
+/// Nelder–Mead's initial simplex steps in the search variable, from the parameter table.
+fn simplex_steps() -> [f64; NN] {
+    nonlinear_parameters().map(|spec| match spec.slot {
+        Slot::Nonlinear { simplex_step, .. } => simplex_step,
+        Slot::Linear { .. } => unreachable!("a nonlinear row"),
+    })
+}
+
+/// The outer problem for Nelder–Mead: cost of the nonlinear parameters after the linear
+/// ones are solved.
+struct OuterProblem<'a> {
+    data: &'a Dataset,
+    evaluations: &'a AtomicUsize,
+}
+
+impl CostFunction for OuterProblem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, u: &Self::Param) -> Result<Self::Output, argmin::core::Error> {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        let s = self.data.solve_linear(&decode(u));
+        // Relative cost, so that the tolerance means the same for any torque scale. A
+        // failed QP counts as the worst cost, steering the search away.
+        Ok(if s.failure.is_some() {
+            1.0
+        } else {
+            s.rss / self.data.weighted_yy()
+        })
+    }
+}
+
+/// The projected residual as a least-squares problem in the search variable.
+struct ProjectedProblem<'a> {
+    data: &'a Dataset,
+}
+
+impl Residuals for ProjectedProblem<'_> {
+    fn residuals(&self, u: &[f64]) -> Option<Vec<f64>> {
+        self.data.projected_residuals(&decode(u))
+    }
+    fn step(&self, u: &[f64], k: usize) -> f64 {
+        1e-6 * u[k].abs().max(0.1)
+    }
+}
+
+/// Result of one run of the outer search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchRun {
+    /// Where it started.
+    pub start: NonlinearParams,
+    /// Where it ended.
+    pub end: NonlinearParams,
+    /// Relative cost `RSS / Σ y²` at the end.
+    pub cost: f64,
+    /// Whether the search met its tolerance.
+    pub converged: bool,
+}
+
+/// Where the outer search ended.
+pub(crate) struct SearchOutcome {
+    /// The multi-start runs, in the order of the starts.
+    pub runs: Vec<SearchRun>,
+    /// The nonlinear parameters found (before the `c ≥ d` convention).
+    pub end: NonlinearParams,
+    /// Whether the last search met its tolerance.
+    pub converged: bool,
+}
+
+/// One outer search on fixed data and settings, counting cost evaluations.
+struct Search<'a> {
+    data: &'a Dataset,
+    settings: &'a FitSettings,
+    evaluations: &'a AtomicUsize,
+}
+
+impl Search<'_> {
+    /// One run from `start` of at most `iterations`; `step` is Nelder–Mead's initial
+    /// simplex, `threads` difference Levenberg–Marquardt's Jacobian.
+    fn run(
+        &self,
+        start: &NonlinearParams,
+        step: [f64; NN],
+        iterations: u64,
+        threads: usize,
+    ) -> SearchRun {
+        match self.settings.outer {
+            OuterSearch::NelderMead => self.nelder_mead(start, step, iterations),
+            OuterSearch::LevenbergMarquardt => {
+                let m = lm::minimise(
+                    &ProjectedProblem { data: self.data },
+                    encode(start),
+                    iterations,
+                    self.settings.tolerance,
+                    1e-5,
+                    threads,
+                    self.evaluations,
+                );
+                SearchRun {
+                    start: *start,
+                    end: decode(&m.u),
+                    cost: 2.0 * m.cost,
+                    converged: m.converged,
+                }
+            }
+        }
+    }
+
+    fn nelder_mead(&self, start: &NonlinearParams, step: [f64; NN], iterations: u64) -> SearchRun {
+        let u0 = encode(start);
+        let mut simplex = vec![u0.clone()];
+        for k in 0..NN {
+            let mut u = u0.clone();
+            u[k] += step[k];
+            simplex.push(u);
+        }
+        let problem = OuterProblem {
+            data: self.data,
+            evaluations: self.evaluations,
+        };
+        let solver = NelderMead::new(simplex)
+            .with_sd_tolerance(self.settings.tolerance)
+            .expect("a positive tolerance is valid");
+        let result = Executor::new(problem, solver)
+            .configure(|state| state.max_iters(iterations))
+            .run();
+        match result {
+            Ok(r) => {
+                let state = r.state();
+                let best = state.get_best_param().cloned().unwrap_or(u0);
+                SearchRun {
+                    start: *start,
+                    end: decode(&best),
+                    cost: state.get_best_cost(),
+                    converged: matches!(
+                        state.get_termination_status(),
+                        TerminationStatus::Terminated(TerminationReason::SolverConverged)
+                    ),
+                }
+            }
+            Err(_) => SearchRun {
+                start: *start,
+                end: *start,
+                cost: f64::INFINITY,
+                converged: false,
+            },
+        }
+    }
+}
+
+/// Search `data` from every start of `settings` (in parallel), polish the best, then
+/// reweight robustly and search again for each robust round; counts cost evaluations in
+/// `evaluations`. Leaves the last round's weights in `data`.
+pub(crate) fn multi_start(
+    data: &mut Dataset,
+    settings: &FitSettings,
+    progress: Progress,
+    evaluations: &AtomicUsize,
+) -> SearchOutcome {
+    let step = simplex_steps();
+    let starts = &settings.starts;
+    let done = AtomicUsize::new(0);
+    let threads = settings.threads.clamp(1, starts.len());
+    // Threads left over by the starts difference the Jacobian.
+    let inner_threads = (settings.threads.max(1) / threads).max(1);
+    let mut runs: Vec<Option<SearchRun>> = vec![None; starts.len()];
+    {
+        let search = Search {
+            data,
+            settings,
+            evaluations,
+        };
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..threads)
+                .map(|t| {
+                    let (search, done) = (&search, &done);
+                    scope.spawn(move || {
+                        (t..starts.len())
+                            .step_by(threads)
+                            .map(|k| {
+                                let run = search.run(
+                                    &starts[k],
+                                    step,
+                                    settings.search_iterations,
+                                    inner_threads,
+                                );
+                                let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
+                                progress("search", finished as f64 / starts.len() as f64);
+                                (k, run)
+                            })
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            for h in handles {
+                for (k, run) in h.join().expect("a search thread panicked") {
+                    runs[k] = Some(run);
+                }
+            }
+        });
+    }
+    let runs: Vec<SearchRun> = runs.into_iter().flatten().collect();
+    let best = runs
+        .iter()
+        .min_by(|a, b| a.cost.total_cmp(&b.cost))
+        .expect("at least one start")
+        .clone();
+    let small = step.map(|s| 0.1 * s);
+    // The starts ran a few iterations each, enough to tell their basins apart; the best
+    // goes on to convergence (Levenberg–Marquardt from where it stopped, Nelder–Mead
+    // from a fresh, small simplex).
+    let mut polished = best.clone();
+    if !best.converged || settings.outer == OuterSearch::NelderMead {
+        progress("polish", 0.0);
+        polished = Search {
+            data,
+            settings,
+            evaluations,
+        }
+        .run(
+            &best.end,
+            small,
+            settings.polish_iterations,
+            settings.threads,
+        );
+    }
+    let mut end = if polished.cost <= best.cost {
+        polished.end
+    } else {
+        best.end
+    };
+    for round in 0..settings.robust_rounds {
+        progress("robust", round as f64 / settings.robust_rounds as f64);
+        let current = Estimate {
+            linear: data.solve_linear(&end).x,
+            nonlinear: end,
+        };
+        data.reweight(&current, settings.huber_k);
+        polished = Search {
+            data,
+            settings,
+            evaluations,
+        }
+        .run(&end, small, settings.polish_iterations, settings.threads);
+        end = polished.end;
+    }
+    SearchOutcome {
+        runs,
+        end,
+        converged: polished.converged,
+    }
+}
