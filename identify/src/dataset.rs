@@ -1,28 +1,110 @@
 //! Logs prepared for the separable fit (MODEL.md section 5): the problem data, with the
-//! evaluations the solvers ask of it (normal equations, projected residuals, statistics).
+//! evaluations the solvers ask of it (normal equations, projected costs and their
+//! linearisation, statistics).
 //!
 //! Preprocessing: positions are low-pass filtered forwards and backwards (zero phase) and
 //! differentiated twice; the measured torque and every regressor column then pass through
 //! one more zero-phase low-pass filter (parallel filtering), so that the friction steps
 //! that no filtered acceleration can follow hurt measured and predicted torque alike;
 //! filter edges are trimmed.
+//!
+//! Memory: a dataset keeps, per sample, the velocity and the acceleration the friction
+//! model reads, and per kept sample the filtered columns that do not depend on `ωs, d, c,
+//! l` (about 110 bytes per sample of both joints). The friction columns, which do, are
+//! recomputed and filtered at every evaluation and consumed as the filter produces them
+//! ([`LowPass::filtfilt_blocks`]): every evaluation is a sweep over the samples that
+//! accumulates sums, and nothing of the log's length is allocated for it.
 
-use nalgebra::{DMatrix, SMatrix, SVector, Vector2};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector, Vector2};
 use scara_models::friction::FrictionSample;
-use scara_models::{GaussianForm, RobotParams};
+use scara_models::{GaussianForm, RobotParams, SignFunction};
 
 use crate::error::IdentifyError;
-use crate::filter::{derivative, LowPass};
+use crate::filter::{derivative_at, LowPass};
 use crate::fit::FitSettings;
-use crate::linear::{bounded_least_squares, LinearSolution};
+use crate::linear::LinearSolution;
 use crate::log::ExperimentLog;
 use crate::params::{
     friction_slots, linear_constraints, linear_slot, mass_slots, Column, Estimate, Parameter, Slot,
-    NL, NP, PARAMETERS,
+    NL, NN, NP, PARAMETERS,
 };
 use crate::regressor::{MassRegressor, NonlinearParams};
 use crate::report::ParameterEstimate;
 use crate::stats;
+
+/// One log after preprocessing.
+#[derive(Debug, Clone)]
+struct PreparedLog {
+    file: String,
+    /// Samples of the whole log.
+    len: usize,
+    /// Kept samples `lo..hi`.
+    lo: usize,
+    hi: usize,
+    /// Sampling period (s).
+    dt: f64,
+    torque_filter: LowPass,
+    /// What the friction regressor reads at each sample of the whole log, per joint: the
+    /// velocity (rad/s) and the acceleration of the Gaussian term (rad/s²).
+    motion: Vec<[[f64; 2]; 2]>,
+}
+
+/// The filtered columns of one joint at one kept sample that do not depend on `ωs, d, c,
+/// l`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Fixed {
+    /// Filtered measured torque (N·m).
+    tau: f64,
+    /// Filtered measured torque less the filtered torque of the known inertias (N·m).
+    y: f64,
+    /// Filtered torque per kilogram of `m1, m2, m4` (N·m/kg).
+    mass: [f64; 3],
+    /// Filtered velocity: the viscous column (rad/s).
+    viscous: f64,
+}
+
+impl Fixed {
+    /// The columns `[Y_m1, Y_m2, Y_m4, v]` in the order of the fixed Gram matrix.
+    fn columns(&self) -> [f64; 4] {
+        [self.mass[0], self.mass[1], self.mass[2], self.viscous]
+    }
+
+    /// `y − A x` at one sample for the linear parameters `x` and the friction columns
+    /// `(φc, φs)` of `joint`: the residual the linear part is fitted to.
+    #[inline]
+    fn projected(&self, joint: usize, x: &[f64; NL], phi: (f64, f64)) -> f64 {
+        let [m1, m2, m4] = mass_slots().map(|k| x[k]);
+        let [fc, fs, fv] = friction_slots(joint).map(|k| x[k]);
+        let pred = m1 * self.mass[0]
+            + m2 * self.mass[1]
+            + m4 * self.mass[2]
+            + fc * phi.0
+            + fs * phi.1
+            + fv * self.viscous;
+        self.y - pred
+    }
+
+    /// The filtered torque predicted at one sample (N·m), for `x` and `phi` as in
+    /// [`Fixed::projected`].
+    #[inline]
+    fn predicted(&self, joint: usize, x: &[f64; NL], phi: (f64, f64)) -> f64 {
+        let [m1, m2, m4] = mass_slots().map(|k| x[k]);
+        let [fc, fs, fv] = friction_slots(joint).map(|k| x[k]);
+        self.tau - self.y
+            + m1 * self.mass[0]
+            + m2 * self.mass[1]
+            + m4 * self.mass[2]
+            + fc * phi.0
+            + fs * phi.1
+            + fv * self.viscous
+    }
+
+    /// Measured less predicted filtered torque (N·m).
+    #[inline]
+    fn residual(&self, joint: usize, x: &[f64; NL], phi: (f64, f64)) -> f64 {
+        self.tau - self.predicted(joint, x, phi)
+    }
+}
 
 /// Logs preprocessed for fitting: filtered, differentiated, regressor columns that do
 /// not depend on the nonlinear parameters computed and filtered, edges trimmed. The
@@ -34,43 +116,65 @@ pub struct Dataset {
     n: usize,
     /// Form of the Gaussian reversal term of the regressor.
     gaussian: GaussianForm,
-    /// Filtered measured torque (N·m).
-    tau: [Vec<f64>; 2],
-    /// Filtered measured torque less the filtered torque of the known inertias (N·m).
-    y: [Vec<f64>; 2],
-    /// Filtered mass columns (N·m/kg).
-    mass: [[Vec<f64>; 3]; 2],
-    /// Filtered viscous column: the velocity (rad/s).
-    viscous: [Vec<f64>; 2],
-    /// Row weights of the (robust) least squares, per joint, and their square roots.
-    w: [Vec<f64>; 2],
-    sqrt_w: [Vec<f64>; 2],
+    /// Sign function of the friction regressor.
+    sign: SignFunction,
+    /// The kept samples of all logs: [`Fixed`] of joint 1 (`tau, y, Y_m1, Y_m2, Y_m4, v`),
+    /// then of joint 2 without `Y_m1`, which is zero there: `m1` enters only `a`, which
+    /// acts on joint 1 alone ([`MassRegressor::eval`]).
+    rows: Vec<[f64; 11]>,
+    /// Row weights of the robust least squares per joint; `None` while all are 1.
+    weights: Option<[Vec<f64>; 2]>,
     /// Weighted Gram matrix of `[Y_m1, Y_m2, Y_m4, v]` per joint, and products with `y`.
     fixed_gram: [[[f64; 4]; 4]; 2],
     fixed_h: [[f64; 4]; 2],
     yy: f64,
 }
 
-/// One log after preprocessing.
-#[derive(Debug, Clone)]
-struct PreparedLog {
-    file: String,
-    /// What the friction regressor reads at each sample of the whole log, both joints.
-    friction: Vec<[FrictionSample; 2]>,
-    /// Kept samples `lo..hi`.
-    lo: usize,
-    hi: usize,
-    dt: f64,
-    torque_filter: LowPass,
-    /// Times of the kept samples (s).
-    time: Vec<f64>,
+/// Sums over the `n` rows of a column streamed row by row, in the association of a dot
+/// product over stored columns: four interleaved partial sums over the first `4⌊n/4⌋`
+/// rows (which lets the compiler vectorise a stored dot product), the rest in sequence.
+struct Sums<const K: usize> {
+    n4: usize,
+    acc: [[f64; 4]; K],
+    tail: [f64; K],
 }
 
-/// The parallel-filtered friction columns `φc, φs` of both joints for some `ωs, d, c, l`.
-struct FrictionColumns {
-    phi_c: [Vec<f64>; 2],
-    phi_s: [Vec<f64>; 2],
+impl<const K: usize> Sums<K> {
+    fn new(n: usize) -> Self {
+        Self {
+            n4: n - n % 4,
+            acc: [[0.0; 4]; K],
+            // `Iterator::sum` of floats starts from −0.
+            tail: [-0.0; K],
+        }
+    }
+
+    #[inline]
+    fn add(&mut self, row: usize, terms: &[f64; K]) {
+        if row < self.n4 {
+            let l = row % 4;
+            for (a, t) in self.acc.iter_mut().zip(terms) {
+                a[l] += t;
+            }
+        } else {
+            for (a, t) in self.tail.iter_mut().zip(terms) {
+                *a += t;
+            }
+        }
+    }
+
+    fn totals(&self) -> [f64; K] {
+        let mut out = [0.0; K];
+        for k in 0..K {
+            let a = &self.acc[k];
+            out[k] = (a[0] + a[1]) + (a[2] + a[3]) + self.tail[k];
+        }
+        out
+    }
 }
+
+/// A point `p` of the nonlinear parameters with its linear solution `x`.
+pub(crate) type Solved = (NonlinearParams, [f64; NL]);
 
 impl Dataset {
     /// Preprocess `logs` for the robot geometry and CAD inertias of `robot`.
@@ -85,20 +189,9 @@ impl Dataset {
         }
         robot.validate()?;
         let regressor = MassRegressor::new(robot);
-        let mut data = Dataset {
-            logs: Vec::new(),
-            n: 0,
-            gaussian: robot.friction.gaussian,
-            tau: Default::default(),
-            y: Default::default(),
-            mass: Default::default(),
-            viscous: Default::default(),
-            fixed_gram: [[[0.0; 4]; 4]; 2],
-            fixed_h: [[0.0; 4]; 2],
-            yy: 0.0,
-            w: Default::default(),
-            sqrt_w: Default::default(),
-        };
+        // Filters and trims first, so that every log is checked before any work and the
+        // rows are allocated once.
+        let mut plans = Vec::with_capacity(logs.len());
         for log in logs {
             let dt = log.sample_period();
             let rate = 1.0 / dt;
@@ -120,87 +213,139 @@ impl Dataset {
                     format!("{n} samples leave fewer than 100 after trimming {trim} at each end"),
                 ));
             }
+            plans.push((dt, position_filter, torque_filter, trim));
+        }
+        let kept: usize = logs
+            .iter()
+            .zip(&plans)
+            .map(|(l, p)| l.len() - 2 * p.3)
+            .sum();
+        let mut data = Dataset {
+            logs: Vec::with_capacity(logs.len()),
+            n: 0,
+            gaussian: robot.friction.gaussian,
+            sign: settings.sign,
+            rows: Vec::with_capacity(kept),
+            weights: None,
+            fixed_gram: [[[0.0; 4]; 4]; 2],
+            fixed_h: [[0.0; 4]; 2],
+            yy: 0.0,
+        };
+        for (log, (dt, position_filter, torque_filter, trim)) in logs.iter().zip(plans) {
+            let n = log.len();
             let (lo, hi) = (trim, n - trim);
-            let qf = [
-                position_filter.filtfilt(&log.q[0]),
-                position_filter.filtfilt(&log.q[1]),
-            ];
-            let v = match &log.dq {
-                Some(dq) => [
-                    position_filter.filtfilt(&dq[0]),
-                    position_filter.filtfilt(&dq[1]),
-                ],
-                None => [derivative(&qf[0], dt), derivative(&qf[1], dt)],
+            let filtered = |x: &[f64]| -> Vec<f64> {
+                let mut out = Vec::with_capacity(n);
+                position_filter.filtfilt_blocks(n, 0..n, |k| [x[k]], |_, y| out.push(y[0]));
+                out
             };
-            let a = [derivative(&v[0], dt), derivative(&v[1], dt)];
-            // What the friction's Gaussian term reads: a first-order filtered acceleration.
-            let a_friction = match settings.accel_filter_tau {
-                Some(tau) => a.clone().map(|x| first_order(&x, dt, tau)),
-                None => a.clone(),
-            };
-            // Known-inertia torque and mass columns over the whole log.
-            let mut tau0 = [vec![0.0; n], vec![0.0; n]];
-            let mut mass: [[Vec<f64>; 3]; 2] = Default::default();
-            for joint in mass.iter_mut() {
-                for col in joint.iter_mut() {
-                    *col = vec![0.0; n];
+            // Velocities, then the acceleration the friction's Gaussian term reads: a
+            // first-order filtered one. The acceleration itself is differentiated again
+            // where it is needed, not stored.
+            let mut motion = vec![[[0.0; 2]; 2]; n];
+            let mut q2 = None;
+            for i in 0..2 {
+                let v = match &log.dq {
+                    Some(dq) => filtered(&dq[i]),
+                    None => {
+                        let q = filtered(&log.q[i]);
+                        let v = (0..n).map(|k| derivative_at(|j| q[j], n, k, dt)).collect();
+                        if i == 1 {
+                            q2 = Some(q);
+                        }
+                        v
+                    }
+                };
+                for (m, v) in motion.iter_mut().zip(&v) {
+                    m[i][0] = *v;
                 }
             }
-            for k in 0..n {
-                let dq = Vector2::new(v[0][k], v[1][k]);
-                let ddq = Vector2::new(a[0][k], a[1][k]);
-                let (t0, y) = regressor.eval(qf[1][k], &dq, &ddq);
-                for i in 0..2 {
-                    tau0[i][k] = t0[i];
-                    for j in 0..3 {
-                        mass[i][j][k] = y[j][i];
+            let q2 = q2.unwrap_or_else(|| filtered(&log.q[1]));
+            let accel = |motion: &[[[f64; 2]; 2]], i: usize, k: usize| {
+                derivative_at(|j| motion[j][i][0], n, k, dt)
+            };
+            for i in 0..2 {
+                match settings.accel_filter_tau {
+                    // Causal first-order low-pass `ẏ = (a − y)/τ`, exact for a signal held
+                    // over each step, starting at the first acceleration.
+                    Some(tau) => {
+                        let alpha = 1.0 - (-dt / tau).exp();
+                        let mut y = accel(&motion, i, 0);
+                        for k in 0..n {
+                            let a = accel(&motion, i, k);
+                            y += alpha * (a - y);
+                            motion[k][i][1] = y;
+                        }
+                    }
+                    None => {
+                        for k in 0..n {
+                            motion[k][i][1] = accel(&motion, i, k);
+                        }
                     }
                 }
             }
-            let keep = |x: &[f64]| torque_filter.filtfilt(x)[lo..hi].to_vec();
-            for i in 0..2 {
-                let held: Vec<f64> = if settings.zero_order_hold {
-                    let t = &log.tau[i];
-                    (0..n)
-                        .map(|k| 0.5 * (t[k.saturating_sub(1)] + t[k]))
-                        .collect()
+            // Known-inertia torque and mass columns, the held torque and the velocity,
+            // all filtered in one pass of twelve lanes.
+            let held = |i: usize, k: usize| -> f64 {
+                let t = &log.tau[i];
+                if settings.zero_order_hold {
+                    0.5 * (t[k.saturating_sub(1)] + t[k])
                 } else {
-                    log.tau[i].clone()
-                };
-                let tau = keep(&held);
-                let t0 = keep(&tau0[i]);
-                data.y[i].extend(tau.iter().zip(&t0).map(|(t, t0)| t - t0));
-                data.tau[i].extend(tau);
-                for j in 0..3 {
-                    data.mass[i][j].extend(keep(&mass[i][j]));
+                    t[k]
                 }
-                data.viscous[i].extend(keep(&v[i]));
-            }
+            };
+            let raw = |k: usize| -> [f64; 12] {
+                let dq = Vector2::new(motion[k][0][0], motion[k][1][0]);
+                let ddq = Vector2::new(accel(&motion, 0, k), accel(&motion, 1, k));
+                let (t0, y) = regressor.eval(q2[k], &dq, &ddq);
+                debug_assert_eq!(y[0][1], 0.0, "m1 acts on joint 1 alone");
+                let mut out = [0.0; 12];
+                for i in 0..2 {
+                    out[6 * i..6 * i + 6].copy_from_slice(&[
+                        held(i, k),
+                        t0[i],
+                        y[0][i],
+                        y[1][i],
+                        y[2][i],
+                        motion[k][i][0],
+                    ]);
+                }
+                out
+            };
+            torque_filter.filtfilt_blocks(n, lo..hi, raw, |_, f| {
+                let [j1, j2] = [0, 1].map(|i| &f[6 * i..6 * i + 6]);
+                data.rows.push([
+                    j1[0],
+                    j1[0] - j1[1],
+                    j1[2],
+                    j1[3],
+                    j1[4],
+                    j1[5],
+                    j2[0],
+                    j2[0] - j2[1],
+                    j2[3],
+                    j2[4],
+                    j2[5],
+                ]);
+            });
             data.n += hi - lo;
-            let (form, sign) = (robot.friction.gaussian, settings.sign);
-            let friction = (0..n)
-                .map(|k| [0, 1].map(|i| FrictionSample::new(form, sign, v[i][k], a_friction[i][k])))
-                .collect();
             data.logs.push(PreparedLog {
                 file: log.file.clone(),
-                friction,
+                len: n,
                 lo,
                 hi,
                 dt,
                 torque_filter,
-                time: log.time[lo..hi].to_vec(),
+                motion,
             });
         }
-        data.w = [vec![1.0; data.n], vec![1.0; data.n]];
         data.refresh_gram();
         Ok(data)
     }
 
     /// Unit weights on every row: the plain least squares the fit starts with.
     pub(crate) fn reset_weights(&mut self) {
-        for w in self.w.iter_mut() {
-            w.iter_mut().for_each(|v| *v = 1.0);
-        }
+        self.weights = None;
         self.refresh_gram();
     }
 
@@ -209,108 +354,185 @@ impl Dataset {
         self.gaussian
     }
 
-    /// Recompute the weighted products of the columns that do not depend on `ωs, d, c, l`.
-    fn refresh_gram(&mut self) {
-        self.sqrt_w = self
-            .w
-            .clone()
-            .map(|w| w.into_iter().map(f64::sqrt).collect());
-        self.yy = 0.0;
-        for i in 0..2 {
-            let cols = self.fixed_columns(i);
-            let w = &self.w[i];
-            let mut gram = [[0.0; 4]; 4];
-            let mut h = [0.0; 4];
-            for r in 0..4 {
-                for c in 0..4 {
-                    gram[r][c] = wdot(cols[r], cols[c], w);
-                }
-                h[r] = wdot(cols[r], &self.y[i], w);
-            }
-            let yy = wdot(&self.y[i], &self.y[i], w);
-            self.fixed_gram[i] = gram;
-            self.fixed_h[i] = h;
-            self.yy += yy;
-        }
-    }
-
-    /// Huber weights from the residuals of estimate `e`: 1 within `k` robust standard
-    /// deviations (1.4826 × median absolute residual, per joint), `k σ/|r|` beyond.
-    pub(crate) fn reweight(&mut self, e: &Estimate, k: f64) {
-        let pred = self.predicted(e);
-        for i in 0..2 {
-            let r: Vec<f64> = self.tau[i]
-                .iter()
-                .zip(&pred[i])
-                .map(|(m, p)| m - p)
-                .collect();
-            let mut abs: Vec<f64> = r.iter().map(|x| x.abs()).collect();
-            abs.sort_by(f64::total_cmp);
-            let sigma = 1.4826 * abs[abs.len() / 2];
-            let limit = k * sigma.max(1e-12);
-            self.w[i] = r
-                .iter()
-                .map(|x| {
-                    if x.abs() <= limit {
-                        1.0
-                    } else {
-                        limit / x.abs()
-                    }
-                })
-                .collect();
-        }
-        self.refresh_gram();
-    }
-
     /// Number of residuals (both joints).
     pub fn residual_count(&self) -> usize {
         2 * self.n
     }
 
-    fn fixed_columns(&self, i: usize) -> [&[f64]; 4] {
+    /// `Σ w y²` over both joints (N·m²), kept away from zero: the scale of relative costs.
+    pub(crate) fn weighted_yy(&self) -> f64 {
+        self.yy.max(f64::MIN_POSITIVE)
+    }
+
+    #[inline]
+    fn weight(&self, row: usize) -> [f64; 2] {
+        match &self.weights {
+            Some(w) => [w[0][row], w[1][row]],
+            None => [1.0, 1.0],
+        }
+    }
+
+    /// The fixed columns of both joints at kept row `row`.
+    #[inline]
+    fn fixed(&self, row: usize) -> [Fixed; 2] {
+        let r = &self.rows[row];
         [
-            &self.mass[i][0],
-            &self.mass[i][1],
-            &self.mass[i][2],
-            &self.viscous[i],
+            Fixed {
+                tau: r[0],
+                y: r[1],
+                mass: [r[2], r[3], r[4]],
+                viscous: r[5],
+            },
+            Fixed {
+                tau: r[6],
+                y: r[7],
+                mass: [0.0, r[8], r[9]],
+                viscous: r[10],
+            },
         ]
     }
 
-    /// Friction columns for `p`, parallel-filtered and trimmed.
-    fn friction_columns(&self, p: &NonlinearParams) -> FrictionColumns {
-        let mut out = FrictionColumns {
-            phi_c: [Vec::with_capacity(self.n), Vec::with_capacity(self.n)],
-            phi_s: [Vec::with_capacity(self.n), Vec::with_capacity(self.n)],
-        };
-        thread_local! {
-            static SCRATCH: std::cell::RefCell<Vec<[f64; 4]>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// Recompute the weighted products of the columns that do not depend on `ωs, d, c, l`.
+    fn refresh_gram(&mut self) {
+        // Per joint: the ten products of [Y_m1, Y_m2, Y_m4, v] with each other, four
+        // with y, and y².
+        let mut sums = Sums::<30>::new(self.n);
+        for row in 0..self.n {
+            let fixed = self.fixed(row);
+            let w = self.weight(row);
+            let mut t = [0.0; 30];
+            for i in 0..2 {
+                let cols = fixed[i].columns();
+                let y = fixed[i].y;
+                let mut k = 15 * i;
+                for r in 0..4 {
+                    for c in r..4 {
+                        t[k] = cols[r] * cols[c] * w[i];
+                        k += 1;
+                    }
+                }
+                for r in 0..4 {
+                    t[k + r] = cols[r] * y * w[i];
+                }
+                t[k + 4] = y * y * w[i];
+            }
+            sums.add(row, &t);
         }
-        let inv_ws2 = 1.0 / (p.ws * p.ws);
-        SCRATCH.with_borrow_mut(|scratch| {
-            for log in &self.logs {
-                let filtered = log.torque_filter.filtfilt_lanes_with(
-                    log.friction.len(),
-                    |k| {
-                        let [j0, j1] = &log.friction[k];
-                        let (c0, s0) = j0.columns(p.ws, p.d, p.c, p.l, inv_ws2);
-                        let (c1, s1) = j1.columns(p.ws, p.d, p.c, p.l, inv_ws2);
-                        [c0, s0, c1, s1]
-                    },
-                    scratch,
-                );
-                for row in &filtered[log.lo..log.hi] {
-                    out.phi_c[0].push(row[0]);
-                    out.phi_s[0].push(row[1]);
-                    out.phi_c[1].push(row[2]);
-                    out.phi_s[1].push(row[3]);
+        let t = sums.totals();
+        self.yy = 0.0;
+        for i in 0..2 {
+            let mut k = 15 * i;
+            for r in 0..4 {
+                for c in r..4 {
+                    self.fixed_gram[i][r][c] = t[k];
+                    self.fixed_gram[i][c][r] = t[k];
+                    k += 1;
                 }
             }
-        });
-        out
+            self.fixed_h[i].copy_from_slice(&t[k..k + 4]);
+            self.yy += t[k + 4];
+        }
     }
 
-    /// Normal equations `G x = h` of the linear parameters for given friction columns.
-    fn normal_equations(&self, f: &FrictionColumns) -> (SMatrix<f64, NL, NL>, SVector<f64, NL>) {
+    /// Stream filtered signals computed from each sample's motion over the kept rows of
+    /// every log, in order: `visit(row, fixed columns, weights, filtered)`.
+    fn sweep_lanes<const L: usize>(
+        &self,
+        lanes: impl Fn(&[[f64; 2]; 2]) -> [f64; L],
+        mut visit: impl FnMut(usize, &[Fixed; 2], [f64; 2], &[f64; L]),
+    ) {
+        let mut offset = 0;
+        for log in &self.logs {
+            log.torque_filter.filtfilt_blocks(
+                log.len,
+                log.lo..log.hi,
+                |k| lanes(&log.motion[k]),
+                |k, f| {
+                    let row = offset + k - log.lo;
+                    visit(row, &self.fixed(row), self.weight(row), f);
+                },
+            );
+            offset += log.hi - log.lo;
+        }
+    }
+
+    /// [`Dataset::sweep_lanes`] of the parallel-filtered friction columns at `points`:
+    /// `φ[4p + 2i]`, `φ[4p + 2i + 1]` are `φc, φs` of joint `i` at point `p` (`L = 4 ×`
+    /// points).
+    fn sweep<const L: usize>(
+        &self,
+        points: &[NonlinearParams],
+        visit: impl FnMut(usize, &[Fixed; 2], [f64; 2], &[f64; L]),
+    ) {
+        assert_eq!(L, 4 * points.len(), "four lanes per point");
+        let inv_ws2: Vec<f64> = points.iter().map(|p| 1.0 / (p.ws * p.ws)).collect();
+        let (form, sign) = (self.gaussian, self.sign);
+        let lanes = |m: &[[f64; 2]; 2]| -> [f64; L] {
+            let mut out = [0.0; L];
+            for i in 0..2 {
+                let sample = FrictionSample::new(form, sign, m[i][0], m[i][1]);
+                for (j, p) in points.iter().enumerate() {
+                    let (c, s) = sample.columns(p.ws, p.d, p.c, p.l, inv_ws2[j]);
+                    out[4 * j + 2 * i] = c;
+                    out[4 * j + 2 * i + 1] = s;
+                }
+            }
+            out
+        };
+        self.sweep_lanes(lanes, visit);
+    }
+
+    /// [`Dataset::sweep`] of one joint: `φ[2p]`, `φ[2p + 1]` are `φc, φs` of `joint` at
+    /// point `p` (`L = 2 ×` points). Sums over the residuals of both joints, taken joint
+    /// after joint, add in the order of a stored residual vector.
+    fn sweep_joint<const L: usize>(
+        &self,
+        joint: usize,
+        points: &[NonlinearParams],
+        mut visit: impl FnMut(usize, &Fixed, f64, &[f64; L]),
+    ) {
+        assert_eq!(L, 2 * points.len(), "two lanes per point");
+        let inv_ws2: Vec<f64> = points.iter().map(|p| 1.0 / (p.ws * p.ws)).collect();
+        let (form, sign) = (self.gaussian, self.sign);
+        let lanes = |m: &[[f64; 2]; 2]| -> [f64; L] {
+            let mut out = [0.0; L];
+            let sample = FrictionSample::new(form, sign, m[joint][0], m[joint][1]);
+            for (j, p) in points.iter().enumerate() {
+                let (c, s) = sample.columns(p.ws, p.d, p.c, p.l, inv_ws2[j]);
+                out[2 * j] = c;
+                out[2 * j + 1] = s;
+            }
+            out
+        };
+        self.sweep_lanes(lanes, |row, fixed, w, f| {
+            visit(row, &fixed[joint], w[joint], f)
+        });
+    }
+
+    /// Normal equations `G x = h` of the linear parameters at nonlinear parameters `p`.
+    fn normal_equations(&self, p: &NonlinearParams) -> (SMatrix<f64, NL, NL>, SVector<f64, NL>) {
+        // Per joint: φc and φs times [Y_m1, Y_m2, Y_m4, v] and y, then φc φs, φc², φs².
+        let mut sums = Sums::<26>::new(self.n);
+        self.sweep::<4>(std::slice::from_ref(p), |row, fixed, w, phi| {
+            let mut t = [0.0; 26];
+            for i in 0..2 {
+                let (c, s) = (phi[2 * i], phi[2 * i + 1]);
+                let cols = fixed[i].columns();
+                let (y, w) = (fixed[i].y, w[i]);
+                let b = 13 * i;
+                for k in 0..4 {
+                    t[b + k] = c * cols[k] * w;
+                    t[b + 4 + k] = s * cols[k] * w;
+                }
+                t[b + 8] = c * y * w;
+                t[b + 9] = s * y * w;
+                t[b + 10] = c * s * w;
+                t[b + 11] = c * c * w;
+                t[b + 12] = s * s * w;
+            }
+            sums.add(row, &t);
+        });
+        let t = sums.totals();
         let mut g = SMatrix::<f64, NL, NL>::zeros();
         let mut h = SVector::<f64, NL>::zeros();
         for i in 0..2 {
@@ -318,29 +540,26 @@ impl Dataset {
             let [m1, m2, m4] = mass_slots();
             let [coulomb, stat, viscous] = friction_slots(i);
             let slot = [m1, m2, m4, viscous, coulomb, stat];
-            let fixed = self.fixed_columns(i);
-            let varying = [f.phi_c[i].as_slice(), f.phi_s[i].as_slice()];
-            let w = &self.w[i];
+            let b = 13 * i;
             let mut local = [[0.0; 6]; 6];
             let mut local_h = [0.0; 6];
             for r in 0..4 {
                 local[r][..4].copy_from_slice(&self.fixed_gram[i][r]);
                 local_h[r] = self.fixed_h[i][r];
             }
-            for (vr, col) in varying.iter().enumerate() {
+            for vr in 0..2 {
                 let r = 4 + vr;
                 for c in 0..4 {
-                    let d = wdot(col, fixed[c], w);
+                    let d = t[b + 4 * vr + c];
                     local[r][c] = d;
                     local[c][r] = d;
                 }
-                local_h[r] = wdot(col, &self.y[i], w);
+                local_h[r] = t[b + 8 + vr];
             }
-            let cross = wdot(varying[0], varying[1], w);
-            local[4][4] = wdot(varying[0], varying[0], w);
-            local[5][5] = wdot(varying[1], varying[1], w);
-            local[4][5] = cross;
-            local[5][4] = cross;
+            local[4][4] = t[b + 11];
+            local[5][5] = t[b + 12];
+            local[4][5] = t[b + 10];
+            local[5][4] = t[b + 10];
             for r in 0..6 {
                 h[slot[r]] += local_h[r];
                 for c in 0..6 {
@@ -353,157 +572,178 @@ impl Dataset {
 
     /// The bounded linear least-squares solution for nonlinear parameters `p`.
     pub(crate) fn solve_linear(&self, p: &NonlinearParams) -> LinearSolution {
-        let columns = self.friction_columns(p);
-        let (g, h) = self.normal_equations(&columns);
+        let (g, h) = self.normal_equations(p);
         LinearSolution::new(&g, &h, self.yy)
     }
 
-    /// `Σ w y²` over both joints (N·m²), kept away from zero: the scale of relative costs.
-    pub(crate) fn weighted_yy(&self) -> f64 {
-        self.yy.max(f64::MIN_POSITIVE)
+    /// Factor of the projected residual `√w (y − A x)/√(Σ w y²)`: relative, so that
+    /// tolerances mean the same for any torque scale.
+    fn projection_scale(&self) -> f64 {
+        1.0 / self.weighted_yy().sqrt()
     }
 
-    /// The projected residual at `p`: the linear parameters solved for `p`, then the
-    /// weighted residuals `√w (y − A x)` of both joints, relative to `√(Σ w y²)`; `None`
-    /// if the bounded least-squares step failed.
-    pub(crate) fn projected_residuals(&self, p: &NonlinearParams) -> Option<Vec<f64>> {
-        let f = self.friction_columns(p);
-        let (g, h) = self.normal_equations(&f);
-        let (x, failure) = bounded_least_squares(&g, &h);
-        if failure.is_some() {
-            return None;
-        }
-        let scale = 1.0 / self.weighted_yy().sqrt();
-        let [m1, m2, m4] = mass_slots().map(|k| x[k]);
-        let mut r = Vec::with_capacity(2 * self.n);
+    /// `½ ‖r‖²` of the projected residual `r = √w (y − A x) / √(Σ w y²)` at `(p, x)`.
+    pub(crate) fn projected_cost(&self, (p, x): &Solved) -> f64 {
+        let scale = self.projection_scale();
+        let mut sum = -0.0;
         for i in 0..2 {
-            let [fc, fs, fv] = friction_slots(i).map(|k| x[k]);
-            let [y0, y1, y2] = &self.mass[i];
-            r.extend((0..self.n).map(|k| {
-                let pred = m1 * y0[k]
-                    + m2 * y1[k]
-                    + m4 * y2[k]
-                    + fc * f.phi_c[i][k]
-                    + fs * f.phi_s[i][k]
-                    + fv * self.viscous[i][k];
-                scale * self.sqrt_w[i][k] * (self.y[i][k] - pred)
-            }));
+            self.sweep_joint::<2>(i, std::slice::from_ref(p), |_, fixed, w, phi| {
+                let r = scale * w.sqrt() * fixed.projected(i, x, (phi[0], phi[1]));
+                sum += r * r;
+            });
         }
-        Some(r)
+        0.5 * sum
     }
 
-    /// Filtered predicted torque of both joints for estimate `e` (N·m).
-    fn predicted(&self, e: &Estimate) -> [Vec<f64>; 2] {
-        let f = self.friction_columns(&e.nonlinear);
-        self.predicted_with(&e.linear, &f)
+    /// `JᵀJ` and `Jᵀr` of the projected residual at `base`, `J` by forward differences:
+    /// column `k` from the point `columns[k] = Some((p, x, h))` a step `h` of the search
+    /// variable away, or zero where no neighbour could be evaluated.
+    pub(crate) fn projected_normal_equations(
+        &self,
+        base: &Solved,
+        columns: &[Option<(Solved, f64)>; NN],
+    ) -> (DMatrix<f64>, DVector<f64>) {
+        let scale = self.projection_scale();
+        // The base and its neighbours, a missing neighbour standing in as the base.
+        let mut points = [base.0; NN + 1];
+        let mut xs = [base.1; NN + 1];
+        for (k, c) in columns.iter().enumerate() {
+            if let Some(((p, x), _)) = c {
+                points[k + 1] = *p;
+                xs[k + 1] = *x;
+            }
+        }
+        const PAIRS: usize = NN * (NN + 1) / 2;
+        let mut jtj = [-0.0; PAIRS];
+        let mut jtr = [-0.0; NN];
+        for i in 0..2 {
+            self.sweep_joint::<{ 2 * (NN + 1) }>(i, &points, |_, fixed, w, phi| {
+                let s = scale * w.sqrt();
+                let r = |j: usize| s * fixed.projected(i, &xs[j], (phi[2 * j], phi[2 * j + 1]));
+                let r0 = r(0);
+                let mut jac = [0.0; NN];
+                for (k, c) in columns.iter().enumerate() {
+                    if let Some((_, h)) = c {
+                        jac[k] = (r(k + 1) - r0) / h;
+                    }
+                }
+                let mut pair = 0;
+                for a in 0..NN {
+                    for b in a..NN {
+                        jtj[pair] += jac[a] * jac[b];
+                        pair += 1;
+                    }
+                    jtr[a] += jac[a] * r0;
+                }
+            });
+        }
+        let mut a = DMatrix::<f64>::zeros(NN, NN);
+        let mut pair = 0;
+        for p in 0..NN {
+            for q in p..NN {
+                a[(p, q)] = jtj[pair];
+                a[(q, p)] = jtj[pair];
+                pair += 1;
+            }
+        }
+        (a, DVector::from_row_slice(&jtr))
     }
 
-    fn predicted_with(&self, x: &[f64; NL], f: &FrictionColumns) -> [Vec<f64>; 2] {
-        let mut out: [Vec<f64>; 2] = Default::default();
-        let [m1, m2, m4] = mass_slots().map(|k| x[k]);
-        for (i, joint) in out.iter_mut().enumerate() {
-            let [fc, fs, fv] = friction_slots(i).map(|k| x[k]);
-            *joint = (0..self.n)
-                .map(|k| {
-                    self.tau[i][k] - self.y[i][k]
-                        + m1 * self.mass[i][0][k]
-                        + m2 * self.mass[i][1][k]
-                        + m4 * self.mass[i][2][k]
-                        + fc * f.phi_c[i][k]
-                        + fs * f.phi_s[i][k]
-                        + fv * self.viscous[i][k]
-                })
-                .collect();
-        }
+    /// `|measured − predicted|` filtered torque of joint `i` for estimate `e` at every
+    /// kept row (N·m).
+    fn absolute_residuals(&self, i: usize, e: &Estimate) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.n);
+        self.sweep_joint::<2>(i, std::slice::from_ref(&e.nonlinear), |_, fixed, _, phi| {
+            out.push(fixed.residual(i, &e.linear, (phi[0], phi[1])).abs());
+        });
         out
+    }
+
+    /// Huber weights from the residuals of estimate `e`: 1 within `k` robust standard
+    /// deviations (1.4826 × median absolute residual, per joint), `k σ/|r|` beyond.
+    pub(crate) fn reweight(&mut self, e: &Estimate, k: f64) {
+        // The residuals do not depend on the weights: the old ones go first, and each
+        // joint's residuals are computed twice (for the median, then for the weights)
+        // rather than kept, so that no more than one residual vector is alive at once.
+        self.weights = None;
+        let limits = [0, 1].map(|i| {
+            let mut abs = self.absolute_residuals(i, e);
+            let mid = abs.len() / 2;
+            let sigma = 1.4826 * *abs.select_nth_unstable_by(mid, f64::total_cmp).1;
+            k * sigma.max(1e-12)
+        });
+        let weights = [0, 1].map(|i| {
+            let mut w = self.absolute_residuals(i, e);
+            for x in w.iter_mut() {
+                *x = if *x <= limits[i] { 1.0 } else { limits[i] / *x };
+            }
+            w
+        });
+        self.weights = Some(weights);
+        self.refresh_gram();
     }
 
     /// RMS of the filtered torque residual per joint for estimate `e` (N·m).
     pub fn residual_rms(&self, e: &Estimate) -> [f64; 2] {
-        let pred = self.predicted(e);
-        [0, 1].map(|i| rms_difference(&self.tau[i], &pred[i]))
+        let mut sum = [-0.0; 2];
+        self.sweep::<4>(std::slice::from_ref(&e.nonlinear), |_, fixed, _, phi| {
+            for i in 0..2 {
+                let r = fixed[i].residual(i, &e.linear, (phi[2 * i], phi[2 * i + 1]));
+                sum[i] += r * r;
+            }
+        });
+        sum.map(|s| (s / self.n.max(1) as f64).sqrt())
     }
 
-    /// Measured against predicted filtered torque, log by log, for plots.
-    pub fn comparison(&self, e: &Estimate) -> Vec<TorqueComparison> {
-        let pred = self.predicted(e);
+    /// Measured against predicted filtered torque, log by log, for plots: `logs` are the
+    /// logs this dataset was prepared from, whose times it does not keep.
+    pub fn comparison(
+        &self,
+        logs: &[ExperimentLog],
+        e: &Estimate,
+    ) -> Result<Vec<TorqueComparison>, IdentifyError> {
+        let same = logs.len() == self.logs.len()
+            && logs
+                .iter()
+                .zip(&self.logs)
+                .all(|(l, p)| l.file == p.file && l.len() == p.len);
+        if !same {
+            return Err(IdentifyError::setting(
+                "logs",
+                "not the logs the dataset was prepared from",
+            ));
+        }
+        let mut measured: [Vec<f64>; 2] = Default::default();
+        let mut predicted: [Vec<f64>; 2] = Default::default();
+        self.sweep::<4>(std::slice::from_ref(&e.nonlinear), |_, fixed, _, phi| {
+            for i in 0..2 {
+                measured[i].push(fixed[i].tau);
+                predicted[i].push(fixed[i].predicted(i, &e.linear, (phi[2 * i], phi[2 * i + 1])));
+            }
+        });
         let mut start = 0;
-        self.logs
+        Ok(logs
             .iter()
-            .map(|log| {
-                let len = log.hi - log.lo;
-                let range = start..start + len;
-                start += len;
+            .zip(&self.logs)
+            .map(|(log, p)| {
+                let range = start..start + (p.hi - p.lo);
+                start = range.end;
                 TorqueComparison {
-                    file: log.file.clone(),
-                    time: log.time.clone(),
-                    measured: [0, 1].map(|i| self.tau[i][range.clone()].to_vec()),
-                    predicted: [0, 1].map(|i| pred[i][range.clone()].to_vec()),
+                    file: p.file.clone(),
+                    time: log.time[p.lo..p.hi].to_vec(),
+                    measured: [0, 1].map(|i| measured[i][range.clone()].to_vec()),
+                    predicted: [0, 1].map(|i| predicted[i][range.clone()].to_vec()),
                 }
             })
-            .collect()
+            .collect())
     }
 
     /// Condition number of the regressor (columns scaled to unit norm) at `p`.
     pub(crate) fn condition_number(&self, p: &NonlinearParams) -> f64 {
-        let (g, _) = self.normal_equations(&self.friction_columns(p));
+        let (g, _) = self.normal_equations(p);
         stats::scaled_condition_number(&DMatrix::from_column_slice(NL, NL, g.as_slice()))
     }
-}
 
-/// Measured and predicted filtered torque of one log.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TorqueComparison {
-    /// The log's file.
-    pub file: String,
-    /// Sample times after trimming (s).
-    pub time: Vec<f64>,
-    /// Filtered measured torque per joint (N·m).
-    pub measured: [Vec<f64>; 2],
-    /// Filtered predicted torque per joint (N·m).
-    pub predicted: [Vec<f64>; 2],
-}
-
-/// `Σ a b w`, in four interleaved partial sums so that the compiler can vectorise it.
-fn wdot(a: &[f64], b: &[f64], w: &[f64]) -> f64 {
-    let n = a.len().min(b.len()).min(w.len());
-    let (a, b, w) = (&a[..n], &b[..n], &w[..n]);
-    let mut acc = [0.0; 4];
-    let (ca, cb, cw) = (a.chunks_exact(4), b.chunks_exact(4), w.chunks_exact(4));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .zip(cw.remainder())
-        .map(|((x, y), w)| x * y * w)
-        .sum();
-    for ((x, y), w) in ca.zip(cb).zip(cw) {
-        for l in 0..4 {
-            acc[l] += x[l] * y[l] * w[l];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
-}
-
-/// Causal first-order low-pass `ẏ = (x − y)/τ`, exact for a signal held over each step,
-/// starting at `x[0]`.
-fn first_order(x: &[f64], dt: f64, tau: f64) -> Vec<f64> {
-    let alpha = 1.0 - (-dt / tau).exp();
-    let mut y = x.first().copied().unwrap_or(0.0);
-    x.iter()
-        .map(|&v| {
-            y += alpha * (v - y);
-            y
-        })
-        .collect()
-}
-
-fn rms_difference(a: &[f64], b: &[f64]) -> f64 {
-    let s: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
-    (s / a.len().max(1) as f64).sqrt()
-}
-
-impl Dataset {
     /// Standard errors, 95 % intervals and correlations from the Jacobian at the optimum
     /// `e`: the batch-means sandwich of [`crate::stats`], over time blocks of
     /// `covariance_block` seconds (both joints' rows at one time share a block). The
@@ -513,102 +753,107 @@ impl Dataset {
         e: &Estimate,
         covariance_block: f64,
     ) -> (Vec<ParameterEstimate>, DMatrix<f64>) {
-        let n = self.n;
-        let columns = self.friction_columns(&e.nonlinear);
-        let pred = self.predicted_with(&e.linear, &columns);
-        // Weighted Jacobian √w ∂(predicted torque)/∂θ (= −∂r/∂θ; the sign cancels in H
-        // and S), column by column in report order, rows joint 1 then joint 2; and the
-        // weighted residual.
-        let sqrt_w: Vec<f64> = self.sqrt_w[0]
-            .iter()
-            .chain(&self.sqrt_w[1])
-            .copied()
-            .collect();
-        let both = |a: &[f64], b: &[f64]| -> Vec<f64> {
-            a.iter().chain(b).zip(&sqrt_w).map(|(v, w)| v * w).collect()
-        };
-        let zeros = vec![0.0; n];
-        let on_joint = |i: usize, col: &[f64]| -> Vec<f64> {
-            if i == 0 {
-                both(col, &zeros)
-            } else {
-                both(&zeros, col)
-            }
-        };
+        // The optimum, then each nonlinear parameter a central-difference step up and down.
         let theta = e.nonlinear.to_array();
-        let jac: Vec<Vec<f64>> = PARAMETERS
-            .iter()
-            .map(|p| match p.slot {
-                Slot::Linear { column, .. } => match column {
-                    Column::Mass(j) => both(&self.mass[0][j], &self.mass[1][j]),
-                    Column::Coulomb(i) => on_joint(i, &columns.phi_c[i]),
-                    Column::Static(i) => on_joint(i, &columns.phi_s[i]),
-                    Column::Viscous(i) => on_joint(i, &self.viscous[i]),
-                },
-                Slot::Nonlinear {
-                    slot: k,
-                    difference_floor,
-                    ..
-                } => {
-                    // Central differences of the friction torque `fc φc + fs φs`.
-                    let h = 1e-4 * theta[k].abs().max(difference_floor);
-                    let (mut up, mut down) = (theta, theta);
-                    up[k] += h;
-                    down[k] -= h;
-                    let fu = self.friction_columns(&NonlinearParams::from_array(up));
-                    let fd = self.friction_columns(&NonlinearParams::from_array(down));
-                    let d = [0, 1].map(|i| {
-                        let [fc, fs, _] = friction_slots(i).map(|s| e.linear[s]);
-                        (0..n)
-                            .map(|t| {
-                                let du = fc * fu.phi_c[i][t] + fs * fu.phi_s[i][t];
-                                let dd = fc * fd.phi_c[i][t] + fs * fd.phi_s[i][t];
-                                (du - dd) / (2.0 * h)
-                            })
-                            .collect::<Vec<f64>>()
-                    });
-                    both(&d[0], &d[1])
-                }
-            })
-            .collect();
-        let residual = both(
-            &self.tau[0]
-                .iter()
-                .zip(&pred[0])
-                .map(|(m, p)| m - p)
-                .collect::<Vec<_>>(),
-            &self.tau[1]
-                .iter()
-                .zip(&pred[1])
-                .map(|(m, p)| m - p)
-                .collect::<Vec<_>>(),
-        );
-        // Blocks of time, log by log; both joints' rows at one time share a block.
-        let mut block = vec![0usize; 2 * n];
+        let mut points = [e.nonlinear; 1 + 2 * NN];
+        let mut steps = [0.0; NN];
+        for p in &PARAMETERS {
+            if let Slot::Nonlinear {
+                slot: k,
+                difference_floor,
+                ..
+            } = p.slot
+            {
+                let h = 1e-4 * theta[k].abs().max(difference_floor);
+                let (mut up, mut down) = (theta, theta);
+                up[k] += h;
+                down[k] -= h;
+                points[1 + 2 * k] = NonlinearParams::from_array(up);
+                points[2 + 2 * k] = NonlinearParams::from_array(down);
+                steps[k] = h;
+            }
+        }
+        // Blocks of time, log by log, numbered from each row.
+        let mut first_block = Vec::with_capacity(self.logs.len());
+        let mut block_size = Vec::with_capacity(self.logs.len());
         let mut blocks = 0usize;
-        let mut offset = 0;
         for log in &self.logs {
             let len = log.hi - log.lo;
             let target = (covariance_block / log.dt).round().max(1.0) as usize;
             // At least 10 blocks over all logs, or the variances themselves are too noisy.
             let size = target.min((len * self.logs.len() / 10).max(1));
-            for t in 0..len {
-                let b = blocks + t / size;
-                block[offset + t] = b;
-                block[n + offset + t] = b;
-            }
+            first_block.push((blocks, len));
+            block_size.push(size);
             blocks += len.div_ceil(size);
-            offset += len;
         }
-        let ones = vec![1.0; residual.len()];
-        let hess = DMatrix::<f64>::from_fn(NP, NP, |r, c| wdot(&jac[r], &jac[c], &ones));
+        let block_of = |row: usize| -> usize {
+            let mut start = 0;
+            for (l, &(b0, len)) in first_block.iter().enumerate() {
+                if row < start + len {
+                    return b0 + (row - start) / block_size[l];
+                }
+                start += len;
+            }
+            unreachable!("a kept row")
+        };
+        const PAIRS: usize = NP * (NP + 1) / 2;
+        // Rows joint 1 then joint 2, as a stored Jacobian's would be.
+        let mut hess = Sums::<PAIRS>::new(2 * self.n);
         let mut scores = DMatrix::<f64>::zeros(NP, blocks.max(1));
-        for (c, col) in jac.iter().enumerate() {
-            for ((v, r), b) in col.iter().zip(&residual).zip(&block) {
-                scores[(c, *b)] += v * r;
+        let x = &e.linear;
+        for i in 0..2 {
+            let [fc, fs, _] = friction_slots(i).map(|k| x[k]);
+            self.sweep_joint::<{ 2 * (1 + 2 * NN) }>(i, &points, |row, fixed, w, phi| {
+                let block = block_of(row);
+                // Weighted Jacobian √w ∂(predicted torque)/∂θ (= −∂r/∂θ; the sign cancels
+                // in H and S) in report order, and the weighted residual.
+                let sw = w.sqrt();
+                let phi_at = |j: usize| (phi[2 * j], phi[2 * j + 1]);
+                let (c0, s0) = phi_at(0);
+                let mut jac = [0.0; NP];
+                for (k, p) in PARAMETERS.iter().enumerate() {
+                    let v = match p.slot {
+                        Slot::Linear { column, .. } => match column {
+                            Column::Mass(j) => fixed.mass[j],
+                            Column::Coulomb(j) if j == i => c0,
+                            Column::Static(j) if j == i => s0,
+                            Column::Viscous(j) if j == i => fixed.viscous,
+                            _ => 0.0,
+                        },
+                        Slot::Nonlinear { slot, .. } => {
+                            let (cu, su) = phi_at(1 + 2 * slot);
+                            let (cd, sd) = phi_at(2 + 2 * slot);
+                            let du = fc * cu + fs * su;
+                            let dd = fc * cd + fs * sd;
+                            (du - dd) / (2.0 * steps[slot])
+                        }
+                    };
+                    jac[k] = v * sw;
+                }
+                let r = fixed.residual(i, x, (c0, s0)) * sw;
+                let mut terms = [0.0; PAIRS];
+                let mut pair = 0;
+                for a in 0..NP {
+                    for b in a..NP {
+                        terms[pair] = jac[a] * jac[b];
+                        pair += 1;
+                    }
+                    scores[(a, block)] += jac[a] * r;
+                }
+                hess.add(i * self.n + row, &terms);
+            });
+        }
+        let hess = hess.totals();
+        let mut h = DMatrix::<f64>::zeros(NP, NP);
+        let mut pair = 0;
+        for a in 0..NP {
+            for b in a..NP {
+                h[(a, b)] = hess[pair];
+                h[(b, a)] = hess[pair];
+                pair += 1;
             }
         }
-        let cov = stats::sandwich(&hess, &stats::batch_means(&scores));
+        let cov = stats::sandwich(&h, &stats::batch_means(&scores));
         let values = e.values();
         let constraints = linear_constraints();
         let tol = 1e-7;
@@ -628,4 +873,17 @@ impl Dataset {
             .collect();
         (parameters, stats::correlation_matrix(cov.as_ref(), NP))
     }
+}
+
+/// Measured and predicted filtered torque of one log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TorqueComparison {
+    /// The log's file.
+    pub file: String,
+    /// Sample times after trimming (s).
+    pub time: Vec<f64>,
+    /// Filtered measured torque per joint (N·m).
+    pub measured: [Vec<f64>; 2],
+    /// Filtered predicted torque per joint (N·m).
+    pub predicted: [Vec<f64>; 2],
 }

@@ -16,49 +16,83 @@ struct Biquad {
     a: [f64; 2],
 }
 
-/// Run the cascade of `sections` over `L` independent signals at once, forwards or
-/// backwards through `buf`, in place, each section starting from its steady state for a
-/// constant input equal to the first sample it sees (every section has DC gain 1, so
-/// that is the first sample for all of them). Interleaving the signals' recursions, and
-/// the sections within one sample, lets the processor overlap them: the fit's inner loop
-/// runs this once per cost evaluation.
-fn cascade_lanes<const L: usize>(sections: &[Biquad], buf: &mut [[f64; L]], backward: bool) {
-    const MAX: usize = 4;
-    assert!(sections.len() <= MAX, "at most order 8");
-    let Some(&x0) = (if backward { buf.last() } else { buf.first() }) else {
-        return;
-    };
-    let ns = sections.len();
-    let mut z1 = [[0.0; L]; MAX];
-    let mut z2 = [[0.0; L]; MAX];
-    for (s, sec) in sections.iter().enumerate() {
-        let [_, b1, b2] = sec.b;
-        let [a1, a2] = sec.a;
-        for l in 0..L {
-            z2[s][l] = (b2 - a2) * x0[l];
-            z1[s][l] = (b1 - a1) * x0[l] + z2[s][l];
-        }
-    }
-    let mut step = |v: &mut [f64; L]| {
-        for (s, sec) in sections.iter().enumerate().take(ns) {
-            let [b0, b1, b2] = sec.b;
+/// Most sections a cascade has (order 8).
+const MAX_SECTIONS: usize = 4;
+
+/// A cascade of `sections` running over `L` independent signals at once, in transposed
+/// direct form II. Interleaving the signals' recursions, and the sections within one
+/// sample, lets the processor overlap them: the fit's inner loop runs this several times
+/// per cost evaluation.
+struct Cascade<'a, const L: usize> {
+    sections: &'a [Biquad],
+    z1: [[f64; L]; MAX_SECTIONS],
+    z2: [[f64; L]; MAX_SECTIONS],
+}
+
+impl<'a, const L: usize> Cascade<'a, L> {
+    /// Each section in its steady state for a constant input `x0` (every section has DC
+    /// gain 1, so that is the input of all of them).
+    fn new(sections: &'a [Biquad], x0: &[f64; L]) -> Self {
+        assert!(sections.len() <= MAX_SECTIONS, "at most order 8");
+        let mut z1 = [[0.0; L]; MAX_SECTIONS];
+        let mut z2 = [[0.0; L]; MAX_SECTIONS];
+        for (s, sec) in sections.iter().enumerate() {
+            let [_, b1, b2] = sec.b;
             let [a1, a2] = sec.a;
             for l in 0..L {
+                z2[s][l] = (b2 - a2) * x0[l];
+                z1[s][l] = (b1 - a1) * x0[l] + z2[s][l];
+            }
+        }
+        Self { sections, z1, z2 }
+    }
+
+    /// Filter one sample of every signal, in place.
+    #[inline]
+    fn step(&mut self, v: &mut [f64; L]) {
+        for (s, sec) in self.sections.iter().enumerate() {
+            let [b0, b1, b2] = sec.b;
+            let [a1, a2] = sec.a;
+            let (z1, z2) = (&mut self.z1[s], &mut self.z2[s]);
+            for l in 0..L {
                 let input = v[l];
-                let y = b0 * input + z1[s][l];
+                let y = b0 * input + z1[l];
                 // Grouped so that only one multiply and one subtraction wait for y.
-                z1[s][l] = (b1 * input + z2[s][l]) - a1 * y;
-                z2[s][l] = b2 * input - a2 * y;
+                z1[l] = (b1 * input + z2[l]) - a1 * y;
+                z2[l] = b2 * input - a2 * y;
                 v[l] = y;
             }
         }
-    };
-    if backward {
-        buf.iter_mut().rev().for_each(&mut step);
-    } else {
-        buf.iter_mut().for_each(&mut step);
     }
 }
+
+/// Run the cascade of `sections` over `L` signals forwards or backwards through `buf`, in
+/// place, starting from the steady state of the first sample it sees.
+fn cascade_lanes<const L: usize>(sections: &[Biquad], buf: &mut [[f64; L]], backward: bool) {
+    let Some(x0) = (if backward { buf.last() } else { buf.first() }) else {
+        return;
+    };
+    let mut cascade = Cascade::new(sections, x0);
+    if backward {
+        buf.iter_mut().rev().for_each(|v| cascade.step(v));
+    } else {
+        buf.iter_mut().for_each(|v| cascade.step(v));
+    }
+}
+
+/// `2 end − v` lane by lane: the signal reflected through its end value.
+fn reflect<const L: usize>(end: &[f64; L], v: &[f64; L]) -> [f64; L] {
+    let mut r = [0.0; L];
+    for l in 0..L {
+        r[l] = 2.0 * end[l] - v[l];
+    }
+    r
+}
+
+/// Outputs computed per block of [`LowPass::filtfilt_blocks`]: long enough that the
+/// warm-up of each block costs a few per cent, short enough that a block of many lanes
+/// stays in the cache.
+const BLOCK: usize = 1 << 15;
 
 /// A digital Butterworth low-pass filter of even order, as cascaded second-order
 /// sections, designed by the bilinear transform with pre-warped cut-off.
@@ -77,6 +111,9 @@ pub struct LowPass {
     sections: Vec<Biquad>,
     /// Samples of reflected signal added at each end before filtering.
     pad: usize,
+    /// Samples after which the slowest pole's transient has decayed below double
+    /// precision (`|p|^warm_up < 1e-18`, with a margin of one half).
+    warm_up: usize,
     /// Cut-off frequency (Hz).
     pub cutoff: f64,
     /// Sampling rate (Hz).
@@ -106,7 +143,7 @@ impl LowPass {
         }
         let k = (std::f64::consts::PI * cutoff / sample_rate).tan();
         let n = order as f64;
-        let sections = (0..order / 2)
+        let sections: Vec<Biquad> = (0..order / 2)
             .map(|j| {
                 // Analog prototype pole pair at angle θ from the negative real axis.
                 let theta = std::f64::consts::PI * (2.0 * j as f64 + 1.0) / (2.0 * n);
@@ -122,9 +159,15 @@ impl LowPass {
         // The start-up transient of a trend (the state starts at rest for a constant) has
         // decayed by about 1e-6 after six periods of the cut-off.
         let pad = (6.0 * sample_rate / cutoff).ceil() as usize;
+        let slowest = sections
+            .iter()
+            .map(|s: &Biquad| pole_radius(s.a))
+            .fold(0.0_f64, f64::max);
+        let warm_up = (1.5 * 1e-18_f64.ln() / slowest.ln()).ceil() as usize;
         Ok(Self {
             sections,
             pad,
+            warm_up,
             cutoff,
             sample_rate,
         })
@@ -150,16 +193,9 @@ impl LowPass {
         let pad = self.pad.min(n - 1);
         let mut buf = Vec::with_capacity(n + 2 * pad);
         let (first, last) = (x[0], x[n - 1]);
-        let reflect = |end: [f64; L], v: [f64; L]| {
-            let mut r = [0.0; L];
-            for l in 0..L {
-                r[l] = 2.0 * end[l] - v[l];
-            }
-            r
-        };
-        buf.extend((1..=pad).rev().map(|k| reflect(first, x[k])));
+        buf.extend((1..=pad).rev().map(|k| reflect(&first, &x[k])));
         buf.extend_from_slice(x);
-        buf.extend((1..=pad).map(|k| reflect(last, x[n - 1 - k])));
+        buf.extend((1..=pad).map(|k| reflect(&last, &x[n - 1 - k])));
         cascade_lanes(&self.sections, &mut buf, false);
         cascade_lanes(&self.sections, &mut buf, true);
         buf.drain(..pad);
@@ -167,40 +203,80 @@ impl LowPass {
         buf
     }
 
-    /// [`LowPass::filtfilt_lanes`] of the signal `input(0), …, input(n − 1)`, computed
-    /// straight into `scratch` (padding included) so that a caller that filters many
-    /// signals of one length allocates nothing; returns the filtered signal, a slice of
-    /// `scratch`.
-    pub fn filtfilt_lanes_with<'s, const L: usize>(
+    /// The zero-phase output of [`LowPass::filtfilt_lanes`] of the signal `input(0), …,
+    /// input(n − 1)` at the samples `range`, streamed: `visit(k, y_k)` for `k` ascending,
+    /// with no `n`-length buffer. The forward pass runs once over the whole (padded)
+    /// signal, as in `filtfilt`; the backward pass runs over blocks of outputs, each
+    /// started [`LowPass::warm_up`] samples beyond its end from the steady state there,
+    /// instead of from the end of the signal. The backward recursion forgets its start by
+    /// a factor below 1e-18 over that distance, so the outputs equal `filtfilt`'s to
+    /// rounding; where the range's last block reaches within the warm-up of the end of the
+    /// signal (any log of up to 32768 kept samples), the arithmetic is `filtfilt`'s own.
+    /// `input` is called more than once for the samples whose reflection pads the ends.
+    pub fn filtfilt_blocks<const L: usize>(
         &self,
         n: usize,
+        range: std::ops::Range<usize>,
         input: impl Fn(usize) -> [f64; L],
-        scratch: &'s mut Vec<[f64; L]>,
-    ) -> &'s [[f64; L]] {
-        let pad = if n < 2 { 0 } else { self.pad.min(n - 1) };
-        scratch.clear();
-        scratch.resize(n + 2 * pad, [0.0; L]);
-        for (k, v) in scratch[pad..pad + n].iter_mut().enumerate() {
-            *v = input(k);
+        mut visit: impl FnMut(usize, &[f64; L]),
+    ) {
+        assert!(range.end <= n, "range within the signal");
+        if range.is_empty() {
+            return;
         }
         if n < 2 {
-            return &scratch[..];
+            let y = input(0);
+            visit(0, &y);
+            return;
         }
-        let reflect = |end: [f64; L], v: [f64; L]| {
-            let mut r = [0.0; L];
-            for l in 0..L {
-                r[l] = 2.0 * end[l] - v[l];
+        let pad = self.pad.min(n - 1);
+        let total = n + 2 * pad;
+        let (first, last) = (input(0), input(n - 1));
+        // The padded signal, as `filtfilt_lanes` builds it.
+        let padded = |j: usize| -> [f64; L] {
+            if j < pad {
+                reflect(&first, &input(pad - j))
+            } else if j < pad + n {
+                input(j - pad)
+            } else {
+                reflect(&last, &input(n - 1 - (j + 1 - pad - n)))
             }
-            r
         };
-        let (first, last) = (scratch[pad], scratch[pad + n - 1]);
-        for k in 1..=pad {
-            scratch[pad - k] = reflect(first, scratch[pad + k]);
-            scratch[pad + n - 1 + k] = reflect(last, scratch[pad + n - 1 - k]);
+        let mut forward = Cascade::new(&self.sections, &padded(0));
+        // Forward outputs of samples `base..base + ahead.len()` (padded indices).
+        let (start, end) = (pad + range.start, pad + range.end);
+        let mut next = 0;
+        while next < start {
+            let mut v = padded(next);
+            forward.step(&mut v);
+            next += 1;
         }
-        cascade_lanes(&self.sections, scratch, false);
-        cascade_lanes(&self.sections, scratch, true);
-        &scratch[pad..pad + n]
+        let mut ahead: Vec<[f64; L]> = Vec::with_capacity(BLOCK + self.warm_up);
+        let mut base = start;
+        while base < end {
+            let stop = (base + BLOCK).min(end);
+            let horizon = (stop + self.warm_up).min(total);
+            while next < horizon {
+                let mut v = padded(next);
+                forward.step(&mut v);
+                ahead.push(v);
+                next += 1;
+            }
+            let mut backward = Cascade::new(&self.sections, &ahead[horizon - 1 - base]);
+            for v in ahead[stop - base..horizon - base].iter().rev() {
+                backward.step(&mut v.clone());
+            }
+            // The block's outputs replace its forward values; those of the warm-up stay
+            // for the next block.
+            for v in ahead[..stop - base].iter_mut().rev() {
+                backward.step(v);
+            }
+            for (k, y) in ahead[..stop - base].iter().enumerate() {
+                visit(base - pad + k, y);
+            }
+            ahead.drain(..stop - base);
+            base = stop;
+        }
     }
 
     /// Samples at each end that the edge transient of [`LowPass::filtfilt`] may disturb.
@@ -209,18 +285,37 @@ impl LowPass {
     }
 }
 
+/// Largest modulus of the roots of `z² + a1 z + a2`.
+fn pole_radius([a1, a2]: [f64; 2]) -> f64 {
+    let disc = a1 * a1 - 4.0 * a2;
+    if disc < 0.0 {
+        a2.sqrt()
+    } else {
+        (a1.abs() + disc.sqrt()) / 2.0
+    }
+}
+
 /// Central-difference derivative of a signal sampled every `dt` seconds; one-sided at the
 /// two ends.
 pub fn derivative(x: &[f64], dt: f64) -> Vec<f64> {
-    let n = x.len();
+    (0..x.len())
+        .map(|k| derivative_at(|j| x[j], x.len(), k, dt))
+        .collect()
+}
+
+/// [`derivative`] at sample `k` of the signal `x(0), …, x(n − 1)`, for callers that do not
+/// keep the signal or its derivative.
+#[inline]
+pub fn derivative_at(x: impl Fn(usize) -> f64, n: usize, k: usize, dt: f64) -> f64 {
     if n < 2 {
-        return vec![0.0; n];
+        0.0
+    } else if k == 0 {
+        (x(1) - x(0)) / dt
+    } else if k + 1 == n {
+        (x(n - 1) - x(n - 2)) / dt
+    } else {
+        (x(k + 1) - x(k - 1)) / (2.0 * dt)
     }
-    let mut d = Vec::with_capacity(n);
-    d.push((x[1] - x[0]) / dt);
-    d.extend(x.windows(3).map(|w| (w[2] - w[0]) / (2.0 * dt)));
-    d.push((x[n - 1] - x[n - 2]) / dt);
-    d
 }
 
 #[cfg(test)]
@@ -285,17 +380,54 @@ mod tests {
     }
 
     #[test]
-    fn filtering_into_scratch_is_filtfilt() {
+    fn blocks_filter_like_the_whole_signal() {
+        // Long enough for several blocks, at a cut-off as low as the torque filter's.
         let f = LowPass::butterworth(4, 8.0, 1000.0).unwrap();
-        let a = sine(1.5, 1000.0, 2500);
-        let lanes: Vec<[f64; 1]> = a.iter().map(|x| [*x]).collect();
-        let expected = f.filtfilt_lanes(&lanes);
-        let mut scratch = Vec::new();
-        for _ in 0..2 {
-            let got = f.filtfilt_lanes_with(a.len(), |k| [a[k]], &mut scratch);
-            assert_eq!(got.len(), a.len());
-            assert!(got.iter().zip(&expected).all(|(x, y)| x[0] == y[0]));
-        }
+        let n = 3 * BLOCK + 1234;
+        let x: Vec<[f64; 2]> = (0..n)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                [
+                    (1.3 * t).sin() + 0.3 * (17.0 * t).cos(),
+                    if (k / 700) % 2 == 0 { 1.0 } else { -1.0 },
+                ]
+            })
+            .collect();
+        let whole = f.filtfilt_lanes(&x);
+        let range = 250..n - 250;
+        let mut seen = range.start;
+        let mut worst = 0.0_f64;
+        f.filtfilt_blocks(
+            n,
+            range.clone(),
+            |k| x[k],
+            |k, y| {
+                assert_eq!(k, seen);
+                seen += 1;
+                for l in 0..2 {
+                    worst = worst.max((y[l] - whole[k][l]).abs());
+                }
+            },
+        );
+        assert_eq!(seen, range.end);
+        // Rounding, not truncation: two recursions through poles at radius 0.98 that
+        // started apart accumulate different rounding errors of a few 1e-14 (doubling the
+        // warm-up changes nothing but which ones).
+        assert!(
+            worst < 1e-13,
+            "blocks differ from the whole signal by {worst}"
+        );
+        // One block reaching the end: the same arithmetic as filtfilt.
+        let short = &x[..20_000];
+        let whole = f.filtfilt_lanes(short);
+        f.filtfilt_blocks(
+            short.len(),
+            300..19_700,
+            |k| short[k],
+            |k, y| {
+                assert_eq!(y, &whole[k]);
+            },
+        );
     }
 
     #[test]

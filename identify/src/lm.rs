@@ -6,6 +6,12 @@
 //! simulation), so the Jacobian is a forward difference: one extra residual evaluation
 //! per unknown, spread over threads. The damping follows Nielsen's rule with Marquardt's
 //! diagonal scaling, so parameters of different units need no hand scaling.
+//!
+//! The solver sees a problem through its cost `½ ‖r‖²` (argmin's `Operator`) and the
+//! normal equations of its linearisation (`Jacobian`, a [`Linearisation`]), never the
+//! residual vector itself: a problem with millions of residuals can accumulate `JᵀJ`
+//! and `Jᵀr` as it computes them ([`crate::search`] does) instead of storing them. A
+//! [`Residuals`] problem is seen so through [`NumericProblem`].
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -31,9 +37,23 @@ pub trait Residuals: Sync {
 /// Columns of a Jacobian: `∂r/∂u_k` for each unknown `k`.
 pub type Columns = Vec<Vec<f64>>;
 
-/// A [`Residuals`] problem seen by argmin: `apply` evaluates the residuals, `jacobian`
-/// differences them, reusing the residuals of the point itself when they were just
-/// evaluated, with the columns spread over `threads`.
+/// What the solver needs of a problem's linearisation `r(u + δ) ≈ r + J δ` at a point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Linearisation {
+    /// `JᵀJ`.
+    pub jtj: DMatrix<f64>,
+    /// `Jᵀr`.
+    pub jtr: DVector<f64>,
+    /// Number of residuals (for the white-noise standard errors).
+    pub residuals: usize,
+    /// Standard errors of the unknowns at the point, where the problem computes its own
+    /// ([`LevenbergMarquardt::with_standard_errors`]).
+    pub standard_errors: Option<Vec<f64>>,
+}
+
+/// A [`Residuals`] problem seen by argmin: `apply` evaluates the residuals and returns
+/// their cost, `jacobian` differences them, reusing the residuals of the point itself
+/// when they were just evaluated, with the columns spread over `threads`.
 pub struct NumericProblem<'a, P: Residuals> {
     problem: &'a P,
     threads: usize,
@@ -41,6 +61,7 @@ pub struct NumericProblem<'a, P: Residuals> {
     /// The last two evaluated points and their residuals (the accepted point and a
     /// rejected trial).
     recent: Mutex<Vec<(Vec<f64>, Vec<f64>)>>,
+    standard_errors: Option<StandardErrors>,
 }
 
 impl<'a, P: Residuals> NumericProblem<'a, P> {
@@ -51,7 +72,15 @@ impl<'a, P: Residuals> NumericProblem<'a, P> {
             threads: threads.max(1),
             evaluations,
             recent: Mutex::new(Vec::new()),
+            standard_errors: None,
         }
+    }
+
+    /// Compute the standard errors of each linearisation with `se` (from its Jacobian
+    /// columns and residuals).
+    fn with_standard_errors(mut self, se: Option<StandardErrors>) -> Self {
+        self.standard_errors = se;
+        self
     }
 
     fn eval(&self, u: &[f64]) -> Option<Vec<f64>> {
@@ -67,24 +96,47 @@ fn failed() -> Vec<f64> {
 
 impl<P: Residuals> Operator for NumericProblem<'_, P> {
     type Param = Vec<f64>;
-    type Output = Vec<f64>;
+    type Output = f64;
 
     fn apply(&self, u: &Self::Param) -> Result<Self::Output, Error> {
         let r = self.eval(u).unwrap_or_else(failed);
+        let cost = half_squared_norm(&r);
         let mut recent = self.recent.lock().expect("cache lock");
         if recent.len() >= 2 {
             recent.remove(0);
         }
-        recent.push((u.clone(), r.clone()));
-        Ok(r)
+        recent.push((u.clone(), r));
+        Ok(cost)
     }
 }
 
 impl<P: Residuals> Jacobian for NumericProblem<'_, P> {
     type Param = Vec<f64>;
-    type Jacobian = Columns;
+    type Jacobian = Linearisation;
 
     fn jacobian(&self, u: &Self::Param) -> Result<Self::Jacobian, Error> {
+        let (columns, base) = self.columns_and_residuals(u);
+        let (jtj, jtr) = normal_matrix(&columns, &base);
+        Ok(Linearisation {
+            jtj,
+            jtr,
+            residuals: base.len(),
+            standard_errors: self
+                .standard_errors
+                .as_ref()
+                .and_then(|f| f(&columns, &base)),
+        })
+    }
+}
+
+impl<P: Residuals> NumericProblem<'_, P> {
+    /// The Jacobian's columns at `u` by forward differences.
+    pub fn columns(&self, u: &[f64]) -> Columns {
+        self.columns_and_residuals(u).0
+    }
+
+    /// The Jacobian's columns at `u` and the residuals there.
+    fn columns_and_residuals(&self, u: &[f64]) -> (Columns, Vec<f64>) {
         let cached = {
             let recent = self.recent.lock().expect("cache lock");
             recent.iter().find(|(p, _)| p == u).map(|(_, r)| r.clone())
@@ -93,10 +145,9 @@ impl<P: Residuals> Jacobian for NumericProblem<'_, P> {
             Some(r) => r,
             None => self.eval(u).unwrap_or_else(failed),
         };
-        let n = u.len();
         let column = |k: usize| -> Vec<f64> {
             let h = self.problem.step(u, k);
-            let mut up = u.clone();
+            let mut up = u.to_vec();
             up[k] += h;
             // Step into the other side if the model rejects this one.
             let (r, h) = match self.eval(&up) {
@@ -111,31 +162,37 @@ impl<P: Residuals> Jacobian for NumericProblem<'_, P> {
             }
             r.iter().zip(&base).map(|(a, b)| (a - b) / h).collect()
         };
-        let threads = self.threads.min(n).max(1);
-        if threads == 1 {
-            return Ok((0..n).map(column).collect());
-        }
-        let mut columns: Vec<Option<Vec<f64>>> = vec![None; n];
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..threads)
-                .map(|t| {
-                    let column = &column;
-                    scope.spawn(move || {
-                        (t..n)
-                            .step_by(threads)
-                            .map(|k| (k, column(k)))
-                            .collect::<Vec<_>>()
-                    })
-                })
-                .collect();
-            for h in handles {
-                for (k, c) in h.join().expect("a Jacobian thread panicked") {
-                    columns[k] = Some(c);
-                }
-            }
-        });
-        Ok(columns.into_iter().flatten().collect())
+        (spread(u.len(), self.threads, column), base)
     }
+}
+
+/// `f(0), …, f(n − 1)`, computed on up to `threads` threads (each taking every
+/// `threads`-th index), in order.
+pub fn spread<T: Send>(n: usize, threads: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let threads = threads.min(n).max(1);
+    if threads == 1 {
+        return (0..n).map(f).collect();
+    }
+    let mut out: Vec<Option<T>> = (0..n).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let f = &f;
+                scope.spawn(move || {
+                    (t..n)
+                        .step_by(threads)
+                        .map(|k| (k, f(k)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in handles {
+            for (k, v) in h.join().expect("a worker thread panicked") {
+                out[k] = Some(v);
+            }
+        }
+    });
+    out.into_iter().flatten().collect()
 }
 
 /// `½ ‖r‖²`, infinite for a failed evaluation.
@@ -171,12 +228,12 @@ pub struct LevenbergMarquardt {
     xtol: f64,
     lambda: f64,
     nu: f64,
-    normal: Option<(DMatrix<f64>, DVector<f64>)>,
+    /// The linearisation at the current point, until a step is accepted.
+    normal: Option<Linearisation>,
     converged: bool,
     se_tol: Option<f64>,
+    /// Handed to the [`NumericProblem`] of [`minimise_with`], which computes them.
     standard_errors: Option<StandardErrors>,
-    /// Standard errors at the current point, from `standard_errors`.
-    se_here: Option<Vec<f64>>,
 }
 
 /// Standard errors of the unknowns at a point, from the Jacobian columns and residuals
@@ -209,7 +266,6 @@ impl LevenbergMarquardt {
             converged: false,
             se_tol: None,
             standard_errors: None,
-            se_here: None,
         }
     }
 
@@ -251,12 +307,12 @@ impl LevenbergMarquardt {
     }
 }
 
-type LmState = IterState<Vec<f64>, (), Columns, (), Vec<f64>, f64>;
+type LmState = IterState<Vec<f64>, (), (), (), (), f64>;
 
 impl<O> Solver<O, LmState> for LevenbergMarquardt
 where
-    O: Operator<Param = Vec<f64>, Output = Vec<f64>>
-        + Jacobian<Param = Vec<f64>, Jacobian = Columns>,
+    O: Operator<Param = Vec<f64>, Output = f64>
+        + Jacobian<Param = Vec<f64>, Jacobian = Linearisation>,
 {
     fn name(&self) -> &str {
         "Levenberg-Marquardt"
@@ -270,9 +326,8 @@ where
         let u = state
             .take_param()
             .ok_or_else(|| Error::msg("Levenberg-Marquardt needs a starting point"))?;
-        let r = problem.apply(&u)?;
-        let cost = half_squared_norm(&r);
-        Ok((state.param(u).residuals(r).cost(cost), None))
+        let cost = problem.apply(&u)?;
+        Ok((state.param(u).cost(cost), None))
     }
 
     fn next_iter(
@@ -281,23 +336,21 @@ where
         mut state: LmState,
     ) -> Result<(LmState, Option<KV>), Error> {
         let u = state.take_param().expect("param set in init");
-        let r = state.take_residuals().expect("residuals set in init");
         let cost = state.get_cost();
         if !cost.is_finite() {
             // Nowhere to go from a point the model cannot evaluate.
             self.converged = false;
-            state = state.param(u).residuals(r).cost(cost);
+            state = state.param(u).cost(cost);
             return Ok((
                 state.terminate_with(TerminationReason::SolverExit("start not evaluable".into())),
                 None,
             ));
         }
         if self.normal.is_none() {
-            let j = problem.jacobian(&u)?;
-            self.normal = Some(normal_matrix(&j, &r));
-            self.se_here = self.standard_errors.as_ref().and_then(|f| f(&j, &r));
+            self.normal = Some(problem.jacobian(&u)?);
         }
-        let (a, g) = self.normal.as_ref().expect("just set");
+        let lin = self.normal.clone().expect("just set");
+        let (a, g) = (&lin.jtj, &lin.jtr);
         let n = u.len();
         let diag: Vec<f64> = (0..n).map(|k| a[(k, k)].max(1e-300)).collect();
         let mut damped = a.clone();
@@ -308,16 +361,11 @@ where
         let Some(step) = step else {
             self.lambda *= self.nu;
             self.nu *= 2.0;
-            state = state.param(u).residuals(r).cost(cost);
+            state = state.param(u).cost(cost);
             return Ok((state, None));
         };
         let trial: Vec<f64> = u.iter().zip(step.iter()).map(|(x, d)| x + d).collect();
-        let rt = problem.apply(&trial)?;
-        let cost_t = if rt.len() == r.len() {
-            half_squared_norm(&rt)
-        } else {
-            f64::INFINITY
-        };
+        let cost_t = problem.apply(&trial)?;
         // Gain ratio: actual against predicted reduction of the linearised model.
         let predicted = -(step.dot(g) + 0.5 * step.dot(&(a * &step)));
         let rho = if predicted > 0.0 {
@@ -325,7 +373,7 @@ where
         } else {
             -1.0
         };
-        let (mut step, mut trial, mut rt, mut cost_t) = (step, trial, rt, cost_t);
+        let (mut step, mut trial, mut cost_t) = (step, trial, cost_t);
         if rho > 1.2 && cost_t.is_finite() {
             // The cost fell faster than the linear model predicts: the Gauss–Newton
             // curvature overstates the true one along this step (large residuals). The
@@ -339,14 +387,9 @@ where
                     let longer = &step * alpha;
                     let u_long: Vec<f64> =
                         u.iter().zip(longer.iter()).map(|(x, d)| x + d).collect();
-                    let r_long = problem.apply(&u_long)?;
-                    let cost_long = if r_long.len() == r.len() {
-                        half_squared_norm(&r_long)
-                    } else {
-                        f64::INFINITY
-                    };
+                    let cost_long = problem.apply(&u_long)?;
                     if cost_long < cost_t {
-                        (step, trial, rt, cost_t) = (longer, u_long, r_long, cost_long);
+                        (step, trial, cost_t) = (longer, u_long, cost_long);
                     }
                 }
             }
@@ -357,15 +400,15 @@ where
                 .zip(&u)
                 .all(|(d, x)| d.abs() <= self.xtol * (x.abs() + self.xtol));
             let small_gain = cost - cost_t <= self.ftol * cost;
-            let within_noise = self.se_tol.is_some_and(|t| match &self.se_here {
+            let within_noise = self.se_tol.is_some_and(|t| match &lin.standard_errors {
                 Some(se) if se.len() == n => (0..n).all(|k| step[k].abs() <= t * se[k]),
-                _ => Self::step_within_noise(&step, a, cost, r.len(), t),
+                _ => Self::step_within_noise(&step, a, cost, lin.residuals, t),
             });
             self.converged = small_step || small_gain || within_noise;
             self.lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
             self.nu = 2.0;
             self.normal = None;
-            state = state.param(trial).residuals(rt).cost(cost_t);
+            state = state.param(trial).cost(cost_t);
         } else {
             self.lambda *= self.nu;
             self.nu *= 2.0;
@@ -373,7 +416,7 @@ where
             if self.lambda > 1e10 {
                 self.converged = true;
             }
-            state = state.param(u).residuals(r).cost(cost);
+            state = state.param(u).cost(cost);
         }
         Ok((state, None))
     }
@@ -392,8 +435,6 @@ where
 pub struct Minimum {
     /// The best point found.
     pub u: Vec<f64>,
-    /// Its residuals.
-    pub residuals: Vec<f64>,
     /// `½ ‖r‖²` there.
     pub cost: f64,
     /// Whether the solver met its tolerance (not the iteration limit).
@@ -433,7 +474,23 @@ pub fn minimise_with<P: Residuals>(
     threads: usize,
     evaluations: &AtomicUsize,
 ) -> Minimum {
-    let operator = NumericProblem::new(problem, threads, evaluations);
+    let mut solver = solver;
+    let operator = NumericProblem::new(problem, threads, evaluations)
+        .with_standard_errors(solver.standard_errors.take());
+    minimise_operator(operator, u0, solver, iterations)
+}
+
+/// [`minimise_with`] for a problem that computes its own cost and [`Linearisation`].
+pub fn minimise_operator<O>(
+    operator: O,
+    u0: Vec<f64>,
+    solver: LevenbergMarquardt,
+    iterations: u64,
+) -> Minimum
+where
+    O: Operator<Param = Vec<f64>, Output = f64>
+        + Jacobian<Param = Vec<f64>, Jacobian = Linearisation>,
+{
     let result = Executor::new(operator, solver)
         .configure(|s| s.param(u0.clone()).max_iters(iterations))
         .run();
@@ -447,17 +504,14 @@ pub fn minimise_with<P: Residuals>(
             let iterations = state.get_iter();
             let cost = state.get_cost();
             let u = state.take_param().unwrap_or(u0);
-            let residuals = state.take_residuals().unwrap_or_default();
             Minimum {
                 u,
-                residuals,
                 cost,
                 converged,
                 iterations,
             }
         }
         Err(_) => Minimum {
-            residuals: Vec::new(),
             u: u0,
             cost: f64::INFINITY,
             converged: false,

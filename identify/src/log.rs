@@ -121,6 +121,10 @@ pub struct LogOptions {
     /// Speed (rad/s) a joint must exceed on both sides of zero for a velocity reversal to
     /// count; below it, encoder noise at rest would count as reversals.
     pub reversal_speed: f64,
+    /// Keep the reference columns `qd1, qd2` where the log has them (they are still
+    /// checked). Only the output-error refinement reads them; a caller that will not
+    /// refine saves their memory, 16 bytes a sample.
+    pub reference: bool,
 }
 
 impl Default for LogOptions {
@@ -132,6 +136,7 @@ impl Default for LogOptions {
             sampling_tolerance: 0.02,
             min_samples: 500,
             reversal_speed: 0.01,
+            reference: true,
         }
     }
 }
@@ -234,7 +239,7 @@ impl ExperimentLog {
             )),
         };
         let dq_cols = optional_pair(&cols.dq)?;
-        let ref_cols = optional_pair(&cols.reference)?;
+        let ref_cols = optional_pair(&cols.reference)?.filter(|_| options.reference);
 
         // Every column read, with its name for messages and whether it is an angle.
         let mut wanted: Vec<(usize, &str, bool)> = vec![
@@ -598,6 +603,26 @@ mod tests {
         assert!((log.tau[0][3] - 7.5).abs() < 1e-12 && (log.tau[1][3] + 3.0).abs() < 1e-12);
         assert!((log.reference.as_ref().unwrap()[1][10] - log.q[1][10]).abs() < 1e-15);
         assert!(ColumnMap::parse("q3=x").is_err());
+    }
+
+    #[test]
+    fn reference_columns_are_kept_only_when_asked() {
+        let mut s = String::from("time,q1,q2,tau1,tau2,qd1,qd2\n");
+        for k in 0..1000 {
+            let t = k as f64 * 1e-3;
+            let (a, b) = ((6.0 * t).sin(), (8.0 * t).cos());
+            s += &format!("{t},{a},{b},0.1,0.2,{a},{b}\n");
+        }
+        assert!(read(&s).unwrap().reference.is_some());
+        let lean = LogOptions {
+            reference: false,
+            ..LogOptions::default()
+        };
+        let log = ExperimentLog::from_reader(s.as_bytes(), "lean.csv", &lean).unwrap();
+        assert!(log.reference.is_none());
+        // A broken pair is still an error.
+        let broken = s.replace("qd2", "other");
+        assert!(ExperimentLog::from_reader(broken.as_bytes(), "b.csv", &lean).is_err());
     }
 
     #[test]

@@ -425,24 +425,55 @@ pub fn linear_slot(p: Parameter) -> Option<usize> {
 }
 
 /// The linear slot of the parameter multiplying regressor column `column`.
-pub fn column_slot(column: Column) -> usize {
-    PARAMETERS
-        .iter()
-        .find_map(|p| match p.slot {
-            Slot::Linear { slot, column: c } if c == column => Some(slot),
-            _ => None,
-        })
-        .expect("every column has a parameter")
+pub const fn column_slot(column: Column) -> usize {
+    let mut k = 0;
+    while k < NP {
+        if let Slot::Linear { slot, column: c } = PARAMETERS[k].slot {
+            let same = match (c, column) {
+                (Column::Mass(a), Column::Mass(b))
+                | (Column::Coulomb(a), Column::Coulomb(b))
+                | (Column::Static(a), Column::Static(b))
+                | (Column::Viscous(a), Column::Viscous(b)) => a == b,
+                _ => false,
+            };
+            if same {
+                return slot;
+            }
+        }
+        k += 1;
+    }
+    panic!("every column has a parameter")
 }
 
 /// Linear slots of the three fitted masses' columns, `Y_m1, Y_m2, Y_m4`.
+pub const MASS_SLOTS: [usize; 3] = [
+    column_slot(Column::Mass(0)),
+    column_slot(Column::Mass(1)),
+    column_slot(Column::Mass(2)),
+];
+
+/// Linear slots of each joint's Coulomb, static and viscous friction.
+pub const FRICTION_SLOTS: [[usize; 3]; 2] = [
+    [
+        column_slot(Column::Coulomb(0)),
+        column_slot(Column::Static(0)),
+        column_slot(Column::Viscous(0)),
+    ],
+    [
+        column_slot(Column::Coulomb(1)),
+        column_slot(Column::Static(1)),
+        column_slot(Column::Viscous(1)),
+    ],
+];
+
+/// Linear slots of the three fitted masses' columns, `Y_m1, Y_m2, Y_m4`.
 pub fn mass_slots() -> [usize; 3] {
-    [0, 1, 2].map(|k| column_slot(Column::Mass(k)))
+    MASS_SLOTS
 }
 
 /// Linear slots of joint `i`'s Coulomb, static and viscous friction.
 pub fn friction_slots(i: usize) -> [usize; 3] {
-    [Column::Coulomb(i), Column::Static(i), Column::Viscous(i)].map(column_slot)
+    FRICTION_SLOTS[i]
 }
 
 /// One linear inequality `x[upper] − x[lower] ≥ 0` (or `x[upper] ≥ 0` without `lower`) on

@@ -496,8 +496,7 @@ pub fn refine(
     // Statistics from the Jacobian at the optimum (batch-means sandwich, as in the
     // separable fit: output errors are strongly correlated in time).
     let op = lm::NumericProblem::new(&problem, settings.threads, &evaluations);
-    let jac = argmin::core::Jacobian::jacobian(&op, &u)
-        .map_err(|e| IdentifyError::setting("refine", format!("Jacobian at the optimum: {e}")))?;
+    let jac = op.columns(&u);
     let residual = problem.residuals(&u).unwrap_or_default();
     let cov = covariance(&jac, &residual);
     let values = estimate.values();

@@ -7,13 +7,16 @@
 //! search needs no bounds: `ωs > 0`, `d, c, l ≥ 0` hold by construction.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
-use argmin::core::{CostFunction, Executor, State, TerminationReason, TerminationStatus};
+use argmin::core::{
+    CostFunction, Executor, Jacobian, Operator, State, TerminationReason, TerminationStatus,
+};
 use argmin::solver::neldermead::NelderMead;
 
-use crate::dataset::Dataset;
+use crate::dataset::{Dataset, Solved};
 use crate::fit::{FitSettings, Progress};
-use crate::lm::{self, Residuals};
+use crate::lm;
 use crate::params::{nonlinear_parameters, Bound, Estimate, Slot, Transform, NN};
 use crate::regressor::NonlinearParams;
 
@@ -100,17 +103,100 @@ impl CostFunction for OuterProblem<'_> {
     }
 }
 
-/// The projected residual as a least-squares problem in the search variable.
+/// The projected residual `r(u)` as the Levenberg–Marquardt solver sees it: its cost
+/// `½ ‖r‖²`, and `JᵀJ`, `Jᵀr` of forward differences, each accumulated in a sweep over
+/// the data (the residuals themselves are never stored: a long log has millions).
+///
+/// The evaluations counted, and the differences taken, are those of a [`lm::Residuals`]
+/// problem under [`lm::NumericProblem`]: one per cost, one per column of the Jacobian
+/// (two where the first step's linear problem fails and the column is taken on the other
+/// side; a zero column where both fail), the point itself reused from its cost.
 struct ProjectedProblem<'a> {
     data: &'a Dataset,
+    threads: usize,
+    evaluations: &'a AtomicUsize,
+    /// The last two points whose cost was evaluated, with their linear solutions.
+    recent: Mutex<Vec<(Vec<f64>, Option<Solved>)>>,
 }
 
-impl Residuals for ProjectedProblem<'_> {
-    fn residuals(&self, u: &[f64]) -> Option<Vec<f64>> {
-        self.data.projected_residuals(&decode(u))
+impl<'a> ProjectedProblem<'a> {
+    fn new(data: &'a Dataset, threads: usize, evaluations: &'a AtomicUsize) -> Self {
+        Self {
+            data,
+            threads: threads.max(1),
+            evaluations,
+            recent: Mutex::new(Vec::new()),
+        }
     }
-    fn step(&self, u: &[f64], k: usize) -> f64 {
+
+    /// The linear solution at `u`; `None` where the bounded step fails.
+    fn solve(&self, u: &[f64]) -> Option<Solved> {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        let p = decode(u);
+        let s = self.data.solve_linear(&p);
+        s.failure.is_none().then_some((p, s.x))
+    }
+
+    /// Forward-difference step of unknown `k` at `u`.
+    fn step(u: &[f64], k: usize) -> f64 {
         1e-6 * u[k].abs().max(0.1)
+    }
+}
+
+impl Operator for ProjectedProblem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn apply(&self, u: &Self::Param) -> Result<Self::Output, argmin::core::Error> {
+        let solved = self.solve(u);
+        let cost = solved
+            .as_ref()
+            .map_or(f64::INFINITY, |s| self.data.projected_cost(s));
+        let mut recent = self.recent.lock().expect("cache lock");
+        if recent.len() >= 2 {
+            recent.remove(0);
+        }
+        recent.push((u.clone(), solved));
+        Ok(cost)
+    }
+}
+
+impl Jacobian for ProjectedProblem<'_> {
+    type Param = Vec<f64>;
+    type Jacobian = lm::Linearisation;
+
+    fn jacobian(&self, u: &Self::Param) -> Result<Self::Jacobian, argmin::core::Error> {
+        let cached = {
+            let recent = self.recent.lock().expect("cache lock");
+            recent.iter().find(|(p, _)| p == u).map(|(_, s)| *s)
+        };
+        let base = match cached {
+            Some(s) => s,
+            None => self.solve(u),
+        }
+        .ok_or_else(|| argmin::core::Error::msg("Jacobian at a point that cannot be evaluated"))?;
+        let neighbours = lm::spread(NN, self.threads, |k| {
+            let h = Self::step(u, k);
+            let mut up = u.clone();
+            up[k] += h;
+            // Step into the other side if the linear problem fails on this one.
+            match self.solve(&up) {
+                Some(s) => Some((s, h)),
+                None => {
+                    up[k] = u[k] - h;
+                    self.solve(&up).map(|s| (s, -h))
+                }
+            }
+        });
+        let columns: [Option<(Solved, f64)>; NN] =
+            neighbours.try_into().expect("one neighbour per unknown");
+        let (jtj, jtr) = self.data.projected_normal_equations(&base, &columns);
+        Ok(lm::Linearisation {
+            jtj,
+            jtr,
+            residuals: self.data.residual_count(),
+            standard_errors: None,
+        })
     }
 }
 
@@ -157,14 +243,11 @@ impl Search<'_> {
         match self.settings.outer {
             OuterSearch::NelderMead => self.nelder_mead(start, step, iterations),
             OuterSearch::LevenbergMarquardt => {
-                let m = lm::minimise(
-                    &ProjectedProblem { data: self.data },
+                let m = lm::minimise_operator(
+                    ProjectedProblem::new(self.data, threads, self.evaluations),
                     encode(start),
+                    lm::LevenbergMarquardt::new(self.settings.tolerance, 1e-5),
                     iterations,
-                    self.settings.tolerance,
-                    1e-5,
-                    threads,
-                    self.evaluations,
                 );
                 SearchRun {
                     start: *start,

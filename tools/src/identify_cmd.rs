@@ -187,6 +187,8 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         } else {
             None
         },
+        // Only the refinement reads the reference columns.
+        reference: args.refine,
         ..LogOptions::default()
     };
     // Everything is read and checked before anything is written.
@@ -243,11 +245,16 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
     println!("wrote {}", args.out.display());
     if let Some(dir) = &args.report {
         std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
-        let fitted = data.comparison(&report.estimate);
+        let fitted = data.comparison(&logs, &report.estimate)?;
         for (k, c) in fitted.iter().enumerate() {
             plot_comparison(&dir.join(format!("fit-{}.png", k + 1)), c)?;
         }
-        let validated = held_out.map(|v| v.comparison(&report.estimate));
+        let validated = match (&held_out, &validation) {
+            (Some(v), Some(log)) => {
+                Some(v.comparison(std::slice::from_ref(log), &report.estimate)?)
+            }
+            _ => None,
+        };
         if let Some(v) = validated.as_ref().and_then(|v| v.first()) {
             plot_comparison(&dir.join("validation.png"), v)?;
         }
