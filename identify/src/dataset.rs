@@ -173,6 +173,57 @@ impl<const K: usize> Sums<K> {
     }
 }
 
+/// Nonlinear parameter sets evaluated at each sample together: a set that shares `ωs`
+/// with an earlier one shares its Stribeck Gaussian, one that shares `ωs, d, c` its
+/// reversal Gaussian too (the neighbours of a forward difference differ from their base
+/// in one parameter), so that each `exp` is taken once.
+struct PointSet<'a> {
+    points: &'a [NonlinearParams],
+    inv_ws2: Vec<f64>,
+    /// The point whose Stribeck Gaussian each point takes.
+    stribeck_of: Vec<usize>,
+    /// The point whose reversal Gaussian each point takes.
+    reversal_of: Vec<usize>,
+}
+
+/// Most points a sweep evaluates together.
+const MAX_POINTS: usize = 1 + 2 * NN;
+
+impl<'a> PointSet<'a> {
+    fn new(points: &'a [NonlinearParams]) -> Self {
+        assert!(points.len() <= MAX_POINTS, "at most {MAX_POINTS} points");
+        let first = |same: &dyn Fn(&NonlinearParams, &NonlinearParams) -> bool| -> Vec<usize> {
+            (0..points.len())
+                .map(|j| (0..j).find(|&k| same(&points[k], &points[j])).unwrap_or(j))
+                .collect()
+        };
+        Self {
+            points,
+            inv_ws2: points.iter().map(|p| 1.0 / (p.ws * p.ws)).collect(),
+            stribeck_of: first(&|a, b| a.ws == b.ws),
+            reversal_of: first(&|a, b| a.ws == b.ws && a.d == b.d && a.c == b.c),
+        }
+    }
+
+    /// `out(j, (φc, φs))` for each point `j` at `sample`.
+    #[inline]
+    fn columns(&self, sample: &FrictionSample, mut out: impl FnMut(usize, (f64, f64))) {
+        let mut g = [0.0; MAX_POINTS];
+        let mut big_g = [0.0; MAX_POINTS];
+        for (j, p) in self.points.iter().enumerate() {
+            g[j] = match self.stribeck_of[j] {
+                k if k == j => sample.stribeck(self.inv_ws2[j]),
+                k => g[k],
+            };
+            big_g[j] = match self.reversal_of[j] {
+                k if k == j => sample.reversal(p.ws, p.d, p.c),
+                k => big_g[k],
+            };
+            out(j, sample.columns_from(g[j], big_g[j], p.l));
+        }
+    }
+}
+
 /// A point `p` of the nonlinear parameters with its linear solution `x`.
 pub(crate) type Solved = (NonlinearParams, [f64; NL]);
 
@@ -465,17 +516,16 @@ impl Dataset {
         visit: impl FnMut(usize, &[Fixed; 2], [f64; 2], &[f64; L]),
     ) {
         assert_eq!(L, 4 * points.len(), "four lanes per point");
-        let inv_ws2: Vec<f64> = points.iter().map(|p| 1.0 / (p.ws * p.ws)).collect();
+        let set = PointSet::new(points);
         let (form, sign) = (self.gaussian, self.sign);
         let lanes = |m: &[[f64; 2]; 2]| -> [f64; L] {
             let mut out = [0.0; L];
             for i in 0..2 {
                 let sample = FrictionSample::new(form, sign, m[i][0], m[i][1]);
-                for (j, p) in points.iter().enumerate() {
-                    let (c, s) = sample.columns(p.ws, p.d, p.c, p.l, inv_ws2[j]);
+                set.columns(&sample, |j, (c, s)| {
                     out[4 * j + 2 * i] = c;
                     out[4 * j + 2 * i + 1] = s;
-                }
+                });
             }
             out
         };
@@ -492,16 +542,15 @@ impl Dataset {
         mut visit: impl FnMut(usize, &Fixed, f64, &[f64; L]),
     ) {
         assert_eq!(L, 2 * points.len(), "two lanes per point");
-        let inv_ws2: Vec<f64> = points.iter().map(|p| 1.0 / (p.ws * p.ws)).collect();
+        let set = PointSet::new(points);
         let (form, sign) = (self.gaussian, self.sign);
         let lanes = |m: &[[f64; 2]; 2]| -> [f64; L] {
             let mut out = [0.0; L];
             let sample = FrictionSample::new(form, sign, m[joint][0], m[joint][1]);
-            for (j, p) in points.iter().enumerate() {
-                let (c, s) = sample.columns(p.ws, p.d, p.c, p.l, inv_ws2[j]);
+            set.columns(&sample, |j, (c, s)| {
                 out[2 * j] = c;
                 out[2 * j + 1] = s;
-            }
+            });
             out
         };
         self.sweep_lanes(lanes, |row, fixed, w, f| {
@@ -509,30 +558,40 @@ impl Dataset {
         });
     }
 
-    /// Normal equations `G x = h` of the linear parameters at nonlinear parameters `p`.
-    fn normal_equations(&self, p: &NonlinearParams) -> (SMatrix<f64, NL, NL>, SVector<f64, NL>) {
+    /// Normal equations `G x = h` of the linear parameters at each of the nonlinear
+    /// parameters `points` (`L = 4P`), in one sweep.
+    fn normal_equations<const P: usize, const L: usize>(
+        &self,
+        points: &[NonlinearParams; P],
+    ) -> [(SMatrix<f64, NL, NL>, SVector<f64, NL>); P] {
         // Per joint: φc and φs times [Y_m1, Y_m2, Y_m4, v] and y, then φc φs, φc², φs².
-        let mut sums = Sums::<26>::new(self.n);
-        self.sweep::<4>(std::slice::from_ref(p), |row, fixed, w, phi| {
-            let mut t = [0.0; 26];
-            for i in 0..2 {
-                let (c, s) = (phi[2 * i], phi[2 * i + 1]);
-                let cols = fixed[i].columns();
-                let (y, w) = (fixed[i].y, w[i]);
-                let b = 13 * i;
-                for k in 0..4 {
-                    t[b + k] = c * cols[k] * w;
-                    t[b + 4 + k] = s * cols[k] * w;
+        let mut sums: [Sums<26>; P] = std::array::from_fn(|_| Sums::new(self.n));
+        self.sweep::<L>(points, |row, fixed, w, phi| {
+            for (j, sums) in sums.iter_mut().enumerate() {
+                let mut t = [0.0; 26];
+                for i in 0..2 {
+                    let (c, s) = (phi[4 * j + 2 * i], phi[4 * j + 2 * i + 1]);
+                    let cols = fixed[i].columns();
+                    let (y, w) = (fixed[i].y, w[i]);
+                    let b = 13 * i;
+                    for k in 0..4 {
+                        t[b + k] = c * cols[k] * w;
+                        t[b + 4 + k] = s * cols[k] * w;
+                    }
+                    t[b + 8] = c * y * w;
+                    t[b + 9] = s * y * w;
+                    t[b + 10] = c * s * w;
+                    t[b + 11] = c * c * w;
+                    t[b + 12] = s * s * w;
                 }
-                t[b + 8] = c * y * w;
-                t[b + 9] = s * y * w;
-                t[b + 10] = c * s * w;
-                t[b + 11] = c * c * w;
-                t[b + 12] = s * s * w;
+                sums.add(row, &t);
             }
-            sums.add(row, &t);
         });
-        let t = sums.totals();
+        sums.map(|s| self.assemble_normal_equations(&s.totals()))
+    }
+
+    /// `G`, `h` from the fixed Gram matrix and the sums of [`Dataset::normal_equations`].
+    fn assemble_normal_equations(&self, t: &[f64; 26]) -> (SMatrix<f64, NL, NL>, SVector<f64, NL>) {
         let mut g = SMatrix::<f64, NL, NL>::zeros();
         let mut h = SVector::<f64, NL>::zeros();
         for i in 0..2 {
@@ -570,10 +629,19 @@ impl Dataset {
         (g, h)
     }
 
+    /// The bounded linear least-squares solutions at each of `points`, in one sweep.
+    pub(crate) fn solve_linear_at<const P: usize, const L: usize>(
+        &self,
+        points: &[NonlinearParams; P],
+    ) -> [LinearSolution; P] {
+        self.normal_equations::<P, L>(points)
+            .map(|(g, h)| LinearSolution::new(&g, &h, self.yy))
+    }
+
     /// The bounded linear least-squares solution for nonlinear parameters `p`.
     pub(crate) fn solve_linear(&self, p: &NonlinearParams) -> LinearSolution {
-        let (g, h) = self.normal_equations(p);
-        LinearSolution::new(&g, &h, self.yy)
+        let [s] = self.solve_linear_at::<1, 4>(&[*p]);
+        s
     }
 
     /// Factor of the projected residual `√w (y − A x)/√(Σ w y²)`: relative, so that
@@ -582,27 +650,15 @@ impl Dataset {
         1.0 / self.weighted_yy().sqrt()
     }
 
-    /// `½ ‖r‖²` of the projected residual `r = √w (y − A x) / √(Σ w y²)` at `(p, x)`.
-    pub(crate) fn projected_cost(&self, (p, x): &Solved) -> f64 {
-        let scale = self.projection_scale();
-        let mut sum = -0.0;
-        for i in 0..2 {
-            self.sweep_joint::<2>(i, std::slice::from_ref(p), |_, fixed, w, phi| {
-                let r = scale * w.sqrt() * fixed.projected(i, x, (phi[0], phi[1]));
-                sum += r * r;
-            });
-        }
-        0.5 * sum
-    }
-
-    /// `JᵀJ` and `Jᵀr` of the projected residual at `base`, `J` by forward differences:
-    /// column `k` from the point `columns[k] = Some((p, x, h))` a step `h` of the search
-    /// variable away, or zero where no neighbour could be evaluated.
-    pub(crate) fn projected_normal_equations(
+    /// The projected residual `r = √w (y − A x) / √(Σ w y²)` at `base`: its cost `½ ‖r‖²`,
+    /// and `JᵀJ` and `Jᵀr` with `J` by forward differences, column `k` from the point
+    /// `columns[k] = Some(((p, x), h))` a step `h` of the search variable away, or zero
+    /// where no neighbour could be evaluated.
+    pub(crate) fn projected_linearisation(
         &self,
         base: &Solved,
         columns: &[Option<(Solved, f64)>; NN],
-    ) -> (DMatrix<f64>, DVector<f64>) {
+    ) -> (f64, DMatrix<f64>, DVector<f64>) {
         let scale = self.projection_scale();
         // The base and its neighbours, a missing neighbour standing in as the base.
         let mut points = [base.0; NN + 1];
@@ -614,6 +670,7 @@ impl Dataset {
             }
         }
         const PAIRS: usize = NN * (NN + 1) / 2;
+        let mut rr = -0.0;
         let mut jtj = [-0.0; PAIRS];
         let mut jtr = [-0.0; NN];
         for i in 0..2 {
@@ -621,6 +678,7 @@ impl Dataset {
                 let s = scale * w.sqrt();
                 let r = |j: usize| s * fixed.projected(i, &xs[j], (phi[2 * j], phi[2 * j + 1]));
                 let r0 = r(0);
+                rr += r0 * r0;
                 let mut jac = [0.0; NN];
                 for (k, c) in columns.iter().enumerate() {
                     if let Some((_, h)) = c {
@@ -646,7 +704,7 @@ impl Dataset {
                 pair += 1;
             }
         }
-        (a, DVector::from_row_slice(&jtr))
+        (0.5 * rr, a, DVector::from_row_slice(&jtr))
     }
 
     /// `|measured − predicted|` filtered torque of joint `i` for estimate `e` at every
@@ -740,7 +798,7 @@ impl Dataset {
 
     /// Condition number of the regressor (columns scaled to unit norm) at `p`.
     pub(crate) fn condition_number(&self, p: &NonlinearParams) -> f64 {
-        let (g, _) = self.normal_equations(p);
+        let [(g, _)] = self.normal_equations::<1, 4>(&[*p]);
         stats::scaled_condition_number(&DMatrix::from_column_slice(NL, NL, g.as_slice()))
     }
 

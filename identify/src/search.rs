@@ -16,6 +16,7 @@ use argmin::solver::neldermead::NelderMead;
 
 use crate::dataset::{Dataset, Solved};
 use crate::fit::{FitSettings, Progress};
+use crate::linear::LinearSolution;
 use crate::lm;
 use crate::params::{nonlinear_parameters, Bound, Estimate, Slot, Transform, NN};
 use crate::regressor::NonlinearParams;
@@ -107,16 +108,34 @@ impl CostFunction for OuterProblem<'_> {
 /// `½ ‖r‖²`, and `JᵀJ`, `Jᵀr` of forward differences, each accumulated in a sweep over
 /// the data (the residuals themselves are never stored: a long log has millions).
 ///
+/// Every point is evaluated with its forward-difference neighbours: one sweep solves the
+/// linear parameters at all five, a second takes the cost and the linearisation. The
+/// solver asks for the linearisation at nearly every point whose cost it takes, and the
+/// friction columns are the expensive part of a sweep, so computing the neighbours'
+/// with the point's (sharing the Gaussians they share) costs less than two more sweeps
+/// later.
+///
 /// The evaluations counted, and the differences taken, are those of a [`lm::Residuals`]
 /// problem under [`lm::NumericProblem`]: one per cost, one per column of the Jacobian
-/// (two where the first step's linear problem fails and the column is taken on the other
-/// side; a zero column where both fail), the point itself reused from its cost.
+/// when it is asked for (two where the first step's linear problem fails and the column
+/// is taken on the other side; a zero column where both fail).
 struct ProjectedProblem<'a> {
     data: &'a Dataset,
     threads: usize,
     evaluations: &'a AtomicUsize,
-    /// The last two points whose cost was evaluated, with their linear solutions.
-    recent: Mutex<Vec<(Vec<f64>, Option<Solved>)>>,
+    /// The last two points evaluated.
+    recent: Mutex<Vec<(Vec<f64>, Evaluated)>>,
+}
+
+/// A point evaluated with its neighbours.
+#[derive(Clone)]
+struct Evaluated {
+    /// `½ ‖r‖²`, infinite where the linear problem fails.
+    cost: f64,
+    /// The linearisation, where the cost is finite.
+    linearisation: Option<lm::Linearisation>,
+    /// Evaluations of the neighbours, as a forward-difference Jacobian counts them.
+    neighbour_evaluations: usize,
 }
 
 impl<'a> ProjectedProblem<'a> {
@@ -129,17 +148,85 @@ impl<'a> ProjectedProblem<'a> {
         }
     }
 
-    /// The linear solution at `u`; `None` where the bounded step fails.
-    fn solve(&self, u: &[f64]) -> Option<Solved> {
-        self.evaluations.fetch_add(1, Ordering::Relaxed);
-        let p = decode(u);
-        let s = self.data.solve_linear(&p);
-        s.failure.is_none().then_some((p, s.x))
-    }
-
     /// Forward-difference step of unknown `k` at `u`.
     fn step(u: &[f64], k: usize) -> f64 {
         1e-6 * u[k].abs().max(0.1)
+    }
+
+    /// Linear solutions at `points`: split over two threads where there are two.
+    fn solve_all(&self, points: &[NonlinearParams; 1 + NN]) -> Vec<Option<Solved>> {
+        let solved: Vec<LinearSolution> = if self.threads >= 2 {
+            let halves = lm::spread(2, 2, |half| {
+                if half == 0 {
+                    self.data
+                        .solve_linear_at::<3, 12>(&[points[0], points[1], points[2]])
+                        .to_vec()
+                } else {
+                    self.data
+                        .solve_linear_at::<2, 8>(&[points[3], points[4]])
+                        .to_vec()
+                }
+            });
+            halves.concat()
+        } else {
+            self.data
+                .solve_linear_at::<{ 1 + NN }, { 4 * (1 + NN) }>(points)
+                .to_vec()
+        };
+        points
+            .iter()
+            .zip(solved)
+            .map(|(p, s)| s.failure.is_none().then_some((*p, s.x)))
+            .collect()
+    }
+
+    fn evaluate(&self, u: &[f64]) -> Evaluated {
+        let mut points = [decode(u); 1 + NN];
+        let mut steps = [0.0; NN];
+        for k in 0..NN {
+            steps[k] = Self::step(u, k);
+            let mut up = u.to_vec();
+            up[k] += steps[k];
+            points[1 + k] = decode(&up);
+        }
+        let solved = self.solve_all(&points);
+        let Some(base) = solved[0] else {
+            return Evaluated {
+                cost: f64::INFINITY,
+                linearisation: None,
+                neighbour_evaluations: NN,
+            };
+        };
+        let mut neighbour_evaluations = NN;
+        let columns: [Option<(Solved, f64)>; NN] = std::array::from_fn(|k| match solved[1 + k] {
+            Some(s) => Some((s, steps[k])),
+            None => {
+                // Step into the other side if the linear problem fails on this one.
+                neighbour_evaluations += 1;
+                let mut down = u.to_vec();
+                down[k] -= steps[k];
+                let p = decode(&down);
+                let s = self.data.solve_linear(&p);
+                s.failure.is_none().then_some(((p, s.x), -steps[k]))
+            }
+        });
+        let (cost, jtj, jtr) = self.data.projected_linearisation(&base, &columns);
+        Evaluated {
+            cost,
+            linearisation: Some(lm::Linearisation {
+                jtj,
+                jtr,
+                residuals: self.data.residual_count(),
+                standard_errors: None,
+            }),
+            neighbour_evaluations,
+        }
+    }
+
+    /// The evaluation at `u`, from the cache where it was just made.
+    fn evaluated(&self, u: &[f64]) -> Option<Evaluated> {
+        let recent = self.recent.lock().expect("cache lock");
+        recent.iter().find(|(p, _)| p == u).map(|(_, e)| e.clone())
     }
 }
 
@@ -148,15 +235,14 @@ impl Operator for ProjectedProblem<'_> {
     type Output = f64;
 
     fn apply(&self, u: &Self::Param) -> Result<Self::Output, argmin::core::Error> {
-        let solved = self.solve(u);
-        let cost = solved
-            .as_ref()
-            .map_or(f64::INFINITY, |s| self.data.projected_cost(s));
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        let e = self.evaluate(u);
+        let cost = e.cost;
         let mut recent = self.recent.lock().expect("cache lock");
         if recent.len() >= 2 {
             recent.remove(0);
         }
-        recent.push((u.clone(), solved));
+        recent.push((u.clone(), e));
         Ok(cost)
     }
 }
@@ -166,37 +252,17 @@ impl Jacobian for ProjectedProblem<'_> {
     type Jacobian = lm::Linearisation;
 
     fn jacobian(&self, u: &Self::Param) -> Result<Self::Jacobian, argmin::core::Error> {
-        let cached = {
-            let recent = self.recent.lock().expect("cache lock");
-            recent.iter().find(|(p, _)| p == u).map(|(_, s)| *s)
-        };
-        let base = match cached {
-            Some(s) => s,
-            None => self.solve(u),
-        }
-        .ok_or_else(|| argmin::core::Error::msg("Jacobian at a point that cannot be evaluated"))?;
-        let neighbours = lm::spread(NN, self.threads, |k| {
-            let h = Self::step(u, k);
-            let mut up = u.clone();
-            up[k] += h;
-            // Step into the other side if the linear problem fails on this one.
-            match self.solve(&up) {
-                Some(s) => Some((s, h)),
-                None => {
-                    up[k] = u[k] - h;
-                    self.solve(&up).map(|s| (s, -h))
-                }
+        let e = match self.evaluated(u) {
+            Some(e) => e,
+            None => {
+                self.evaluations.fetch_add(1, Ordering::Relaxed);
+                self.evaluate(u)
             }
-        });
-        let columns: [Option<(Solved, f64)>; NN] =
-            neighbours.try_into().expect("one neighbour per unknown");
-        let (jtj, jtr) = self.data.projected_normal_equations(&base, &columns);
-        Ok(lm::Linearisation {
-            jtj,
-            jtr,
-            residuals: self.data.residual_count(),
-            standard_errors: None,
-        })
+        };
+        self.evaluations
+            .fetch_add(e.neighbour_evaluations, Ordering::Relaxed);
+        e.linearisation
+            .ok_or_else(|| argmin::core::Error::msg("Jacobian at a point that cannot be evaluated"))
     }
 }
 

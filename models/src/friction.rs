@@ -304,8 +304,28 @@ impl FrictionSample {
     /// `inv_ws2 = 1/ωs²`, passed in since callers evaluate many samples at once.
     #[inline]
     pub fn columns(&self, ws: f64, d: f64, c: f64, l: f64, inv_ws2: f64) -> (f64, f64) {
-        let g = gauss(self.v2 * inv_ws2);
-        let big_g = reversal_gauss(ws, d, c, self.v2, self.abs_a, self.a_sgn_v);
+        self.columns_from(self.stribeck(inv_ws2), self.reversal(ws, d, c), l)
+    }
+
+    /// The Stribeck Gaussian `g = exp(−(v/ωs)²)`, `inv_ws2 = 1/ωs²`: the part of
+    /// [`FrictionSample::columns`] that depends on `ωs` alone, for callers that evaluate
+    /// the columns at several parameter sets sharing it.
+    #[inline]
+    pub fn stribeck(&self, inv_ws2: f64) -> f64 {
+        gauss(self.v2 * inv_ws2)
+    }
+
+    /// The reversal Gaussian `G` of (17) for `ωs, d, c`: the part of
+    /// [`FrictionSample::columns`] that does not depend on `l`.
+    #[inline]
+    pub fn reversal(&self, ws: f64, d: f64, c: f64) -> f64 {
+        reversal_gauss(ws, d, c, self.v2, self.abs_a, self.a_sgn_v)
+    }
+
+    /// `(φc, φs)` from the Gaussians `g` ([`FrictionSample::stribeck`]) and `G`
+    /// ([`FrictionSample::reversal`]) and the Coulomb share `l`.
+    #[inline]
+    pub fn columns_from(&self, g: f64, big_g: f64, l: f64) -> (f64, f64) {
         (
             self.sv * (1.0 - g) - l * self.kc * big_g,
             self.sv * g - self.ks * big_g,
