@@ -9,7 +9,8 @@
 //! given) is synthesised once into the system's temporary folder. A fresh
 //! process then reads the CSV and runs the separable fit as `scara identify` does, so that
 //! its peak resident memory (`VmHWM` in `/proc/self/status`) counts only the reading and
-//! the fit. Run as `scale --fit FILE`, it is that process.
+//! the fit. Run as `scale --fit FILE`, it is that process; `scale --fit FILE --reference`
+//! keeps the log's reference columns, which `scara identify` reads only to refine.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -29,11 +30,12 @@ fn peak_rss_mb() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
-fn fit(path: &Path) {
+fn fit(path: &Path, reference: bool) {
     let start = Instant::now();
-    // As `scara identify` reads a log it will not refine: without the reference columns.
+    // As `scara identify` reads a log it will not refine: without the reference columns,
+    // unless asked.
     let options = LogOptions {
-        reference: false,
+        reference,
         ..LogOptions::default()
     };
     let log = ExperimentLog::read(path, &options).expect("a valid log");
@@ -67,9 +69,9 @@ fn fit(path: &Path) {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if let [flag, file] = args.as_slice() {
+    if let [flag, file, rest @ ..] = args.as_slice() {
         if flag == "--fit" {
-            fit(Path::new(file));
+            fit(Path::new(file), rest.iter().any(|a| a == "--reference"));
             return;
         }
     }

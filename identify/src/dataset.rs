@@ -563,10 +563,18 @@ impl Dataset {
     fn normal_equations<const P: usize, const L: usize>(
         &self,
         points: &[NonlinearParams; P],
+        mut table: Option<&mut Vec<[f64; L]>>,
     ) -> [(SMatrix<f64, NL, NL>, SVector<f64, NL>); P] {
         // Per joint: φc and φs times [Y_m1, Y_m2, Y_m4, v] and y, then φc φs, φc², φs².
         let mut sums: [Sums<26>; P] = std::array::from_fn(|_| Sums::new(self.n));
+        if let Some(t) = table.as_deref_mut() {
+            t.clear();
+            t.reserve_exact(self.n);
+        }
         self.sweep::<L>(points, |row, fixed, w, phi| {
+            if let Some(t) = table.as_deref_mut() {
+                t.push(*phi);
+            }
             for (j, sums) in sums.iter_mut().enumerate() {
                 let mut t = [0.0; 26];
                 for i in 0..2 {
@@ -629,18 +637,21 @@ impl Dataset {
         (g, h)
     }
 
-    /// The bounded linear least-squares solutions at each of `points`, in one sweep.
+    /// The bounded linear least-squares solutions at each of `points`, in one sweep;
+    /// `table` receives the filtered friction columns of every row ([`Dataset::sweep`]'s
+    /// lanes), where given.
     pub(crate) fn solve_linear_at<const P: usize, const L: usize>(
         &self,
         points: &[NonlinearParams; P],
+        table: Option<&mut Vec<[f64; L]>>,
     ) -> [LinearSolution; P] {
-        self.normal_equations::<P, L>(points)
+        self.normal_equations::<P, L>(points, table)
             .map(|(g, h)| LinearSolution::new(&g, &h, self.yy))
     }
 
     /// The bounded linear least-squares solution for nonlinear parameters `p`.
     pub(crate) fn solve_linear(&self, p: &NonlinearParams) -> LinearSolution {
-        let [s] = self.solve_linear_at::<1, 4>(&[*p]);
+        let [s] = self.solve_linear_at::<1, 4>(&[*p], None);
         s
     }
 
@@ -650,14 +661,24 @@ impl Dataset {
         1.0 / self.weighted_yy().sqrt()
     }
 
+    /// Whether a table of the filtered friction columns of `lanes` lanes (one point: 4)
+    /// at every kept row is small enough to keep for reuse within one evaluation (16 MB,
+    /// about 100 000 rows at five points); longer logs filter them again instead.
+    pub(crate) fn tabulates(&self, lanes: usize) -> bool {
+        self.n * lanes * std::mem::size_of::<f64>() <= 16 << 20
+    }
+
     /// The projected residual `r = √w (y − A x) / √(Σ w y²)` at `base`: its cost `½ ‖r‖²`,
     /// and `JᵀJ` and `Jᵀr` with `J` by forward differences, column `k` from the point
     /// `columns[k] = Some(((p, x), h))` a step `h` of the search variable away, or zero
-    /// where no neighbour could be evaluated.
+    /// where no neighbour could be evaluated. `table`, where given, holds the filtered
+    /// friction columns at the base and its forward neighbours as
+    /// [`Dataset::solve_linear_at`] stored them (every column a forward step).
     pub(crate) fn projected_linearisation(
         &self,
         base: &Solved,
         columns: &[Option<(Solved, f64)>; NN],
+        table: Option<&[[f64; 4 * (NN + 1)]]>,
     ) -> (f64, DMatrix<f64>, DVector<f64>) {
         let scale = self.projection_scale();
         // The base and its neighbours, a missing neighbour standing in as the base.
@@ -674,7 +695,7 @@ impl Dataset {
         let mut jtj = [-0.0; PAIRS];
         let mut jtr = [-0.0; NN];
         for i in 0..2 {
-            self.sweep_joint::<{ 2 * (NN + 1) }>(i, &points, |_, fixed, w, phi| {
+            let mut add = |fixed: &Fixed, w: f64, phi: &[f64; 2 * (NN + 1)]| {
                 let s = scale * w.sqrt();
                 let r = |j: usize| s * fixed.projected(i, &xs[j], (phi[2 * j], phi[2 * j + 1]));
                 let r0 = r(0);
@@ -693,7 +714,20 @@ impl Dataset {
                     }
                     jtr[a] += jac[a] * r0;
                 }
-            });
+            };
+            match table {
+                // The columns as the sweep of the linear solutions stored them: the same
+                // numbers the filter would produce again.
+                Some(t) => {
+                    for (row, lanes) in t.iter().enumerate() {
+                        let phi = std::array::from_fn(|l| lanes[4 * (l / 2) + 2 * i + l % 2]);
+                        add(&self.fixed(row)[i], self.weight(row)[i], &phi);
+                    }
+                }
+                None => self.sweep_joint::<{ 2 * (NN + 1) }>(i, &points, |_, fixed, w, phi| {
+                    add(fixed, w, phi)
+                }),
+            }
         }
         let mut a = DMatrix::<f64>::zeros(NN, NN);
         let mut pair = 0;
@@ -798,7 +832,7 @@ impl Dataset {
 
     /// Condition number of the regressor (columns scaled to unit norm) at `p`.
     pub(crate) fn condition_number(&self, p: &NonlinearParams) -> f64 {
-        let [(g, _)] = self.normal_equations::<1, 4>(&[*p]);
+        let [(g, _)] = self.normal_equations::<1, 4>(&[*p], None);
         stats::scaled_condition_number(&DMatrix::from_column_slice(NL, NL, g.as_slice()))
     }
 
@@ -944,4 +978,44 @@ pub struct TorqueComparison {
     pub measured: [Vec<f64>; 2],
     /// Filtered predicted torque per joint (N·m).
     pub predicted: [Vec<f64>; 2],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::{standard_excitation, synthesize, SynthSettings};
+
+    #[test]
+    fn a_table_of_the_friction_columns_gives_the_sums_of_a_sweep() {
+        let log = synthesize(
+            &SynthSettings {
+                duration: 4.0,
+                ..SynthSettings::default()
+            },
+            &standard_excitation(0),
+            "t.csv",
+        )
+        .unwrap();
+        let data =
+            Dataset::prepare(&[log], &RobotParams::default(), &FitSettings::default()).unwrap();
+        let base = NonlinearParams::from_array([0.05, 1.3, 2.4, 0.25]);
+        let mut points = [base; 1 + NN];
+        for k in 0..NN {
+            let mut v = base.to_array();
+            v[k] *= 1.0 + 1e-6;
+            points[1 + k] = NonlinearParams::from_array(v);
+        }
+        let mut table = Vec::new();
+        let solved =
+            data.solve_linear_at::<{ 1 + NN }, { 4 * (1 + NN) }>(&points, Some(&mut table));
+        assert_eq!(table.len(), data.residual_count() / 2);
+        let one = |j: usize| (points[j], solved[j].x);
+        let columns: [Option<(Solved, f64)>; NN] =
+            std::array::from_fn(|k| Some((one(1 + k), 1e-6 * base.to_array()[k])));
+        let swept = data.projected_linearisation(&one(0), &columns, None);
+        let tabulated = data.projected_linearisation(&one(0), &columns, Some(&table));
+        assert_eq!(swept, tabulated);
+        // And the linear solution of one point is that of the set.
+        assert_eq!(data.solve_linear(&points[2]).x, solved[2].x);
+    }
 }

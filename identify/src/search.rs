@@ -153,25 +153,28 @@ impl<'a> ProjectedProblem<'a> {
         1e-6 * u[k].abs().max(0.1)
     }
 
-    /// Linear solutions at `points`: split over two threads where there are two.
-    fn solve_all(&self, points: &[NonlinearParams; 1 + NN]) -> Vec<Option<Solved>> {
-        let solved: Vec<LinearSolution> = if self.threads >= 2 {
+    /// Linear solutions at `points`: with a table of their friction columns where one is
+    /// asked for, otherwise split over two threads where there are two.
+    fn solve_all(
+        &self,
+        points: &[NonlinearParams; 1 + NN],
+        table: Option<&mut Vec<[f64; 4 * (1 + NN)]>>,
+    ) -> Vec<Option<Solved>> {
+        let solved: Vec<LinearSolution> = if table.is_some() || self.threads < 2 {
+            self.data
+                .solve_linear_at::<{ 1 + NN }, { 4 * (1 + NN) }>(points, table)
+                .to_vec()
+        } else {
             let halves = lm::spread(2, 2, |half| {
                 if half == 0 {
-                    self.data
-                        .solve_linear_at::<3, 12>(&[points[0], points[1], points[2]])
-                        .to_vec()
+                    let first = [points[0], points[1], points[2]];
+                    self.data.solve_linear_at::<3, 12>(&first, None).to_vec()
                 } else {
-                    self.data
-                        .solve_linear_at::<2, 8>(&[points[3], points[4]])
-                        .to_vec()
+                    let second = [points[3], points[4]];
+                    self.data.solve_linear_at::<2, 8>(&second, None).to_vec()
                 }
             });
             halves.concat()
-        } else {
-            self.data
-                .solve_linear_at::<{ 1 + NN }, { 4 * (1 + NN) }>(points)
-                .to_vec()
         };
         points
             .iter()
@@ -189,7 +192,9 @@ impl<'a> ProjectedProblem<'a> {
             up[k] += steps[k];
             points[1 + k] = decode(&up);
         }
-        let solved = self.solve_all(&points);
+        // Short data keep the friction columns of this sweep for the next one.
+        let mut table = self.data.tabulates(4 * (1 + NN)).then(Vec::new);
+        let solved = self.solve_all(&points, table.as_mut());
         let Some(base) = solved[0] else {
             return Evaluated {
                 cost: f64::INFINITY,
@@ -210,7 +215,13 @@ impl<'a> ProjectedProblem<'a> {
                 s.failure.is_none().then_some(((p, s.x), -steps[k]))
             }
         });
-        let (cost, jtj, jtr) = self.data.projected_linearisation(&base, &columns);
+        // A neighbour taken on the other side is not in the table.
+        let forward = columns
+            .iter()
+            .zip(&steps)
+            .all(|(c, h)| c.as_ref().is_none_or(|(_, step)| step == h));
+        let table = table.as_deref().filter(|_| forward);
+        let (cost, jtj, jtr) = self.data.projected_linearisation(&base, &columns, table);
         Evaluated {
             cost,
             linearisation: Some(lm::Linearisation {
