@@ -15,6 +15,8 @@
 //! ([`LowPass::filtfilt_blocks`]): every evaluation is a sweep over the samples that
 //! accumulates sums, and nothing of the log's length is allocated for it.
 
+use std::cmp::Ordering;
+
 use nalgebra::{DMatrix, DVector, SMatrix, SVector, Vector2};
 use scara_models::friction::FrictionSample;
 use scara_models::{GaussianForm, RobotParams, SignFunction};
@@ -122,8 +124,10 @@ pub struct Dataset {
     /// then of joint 2 without `Y_m1`, which is zero there: `m1` enters only `a`, which
     /// acts on joint 1 alone ([`MassRegressor::eval`]).
     rows: Vec<[f64; 11]>,
-    /// Row weights of the robust least squares per joint; `None` while all are 1.
-    weights: Option<[Vec<f64>; 2]>,
+    /// Row weights of the robust least squares per joint, the rows weighing less than 1
+    /// with their weights, in row order (the rest, most rows, weigh 1); `None` while all
+    /// do.
+    weights: Option<[Vec<(u32, f64)>; 2]>,
     /// Weighted Gram matrix of `[Y_m1, Y_m2, Y_m4, v]` per joint, and products with `y`.
     fixed_gram: [[[f64; 4]; 4]; 2],
     fixed_h: [[f64; 4]; 2],
@@ -224,6 +228,34 @@ impl<'a> PointSet<'a> {
     }
 }
 
+/// The robust weights of both joints, read row by row in increasing order.
+struct Weights<'a> {
+    lists: Option<[&'a [(u32, f64)]; 2]>,
+    /// Position in each list of the next row weighing less than 1.
+    next: [usize; 2],
+}
+
+impl Weights<'_> {
+    /// The weights of `row`, which must follow the row asked before.
+    #[inline]
+    fn at(&mut self, row: usize) -> [f64; 2] {
+        let Some(lists) = &self.lists else {
+            return [1.0, 1.0];
+        };
+        let mut w = [1.0, 1.0];
+        for i in 0..2 {
+            if let Some(&(r, v)) = lists[i].get(self.next[i]) {
+                debug_assert!(r as usize >= row, "rows in increasing order");
+                if r as usize == row {
+                    w[i] = v;
+                    self.next[i] += 1;
+                }
+            }
+        }
+        w
+    }
+}
+
 /// A point `p` of the nonlinear parameters with its linear solution `x`.
 pub(crate) type Solved = (NonlinearParams, [f64; NL]);
 
@@ -285,33 +317,50 @@ impl Dataset {
         for (log, (dt, position_filter, torque_filter, trim)) in logs.iter().zip(plans) {
             let n = log.len();
             let (lo, hi) = (trim, n - trim);
-            let filtered = |x: &[f64]| -> Vec<f64> {
-                let mut out = Vec::with_capacity(n);
-                position_filter.filtfilt_blocks(n, 0..n, |k| [x[k]], |_, y| out.push(y[0]));
-                out
-            };
-            // Velocities, then the acceleration the friction's Gaussian term reads: a
-            // first-order filtered one. The acceleration itself is differentiated again
-            // where it is needed, not stored.
+            // Velocities straight into `motion`, differentiated from the filtered angles as
+            // the filter produces them; the filtered angle of joint 2 is kept for the
+            // regressor.
             let mut motion = vec![[[0.0; 2]; 2]; n];
-            let mut q2 = None;
+            let mut q2 = Vec::with_capacity(n);
             for i in 0..2 {
-                let v = match &log.dq {
-                    Some(dq) => filtered(&dq[i]),
+                match &log.dq {
+                    Some(dq) => position_filter.filtfilt_blocks(
+                        n,
+                        0..n,
+                        |k| [dq[i][k]],
+                        |k, y| {
+                            motion[k][i][0] = y[0];
+                        },
+                    ),
                     None => {
-                        let q = filtered(&log.q[i]);
-                        let v = (0..n).map(|k| derivative_at(|j| q[j], n, k, dt)).collect();
-                        if i == 1 {
-                            q2 = Some(q);
-                        }
-                        v
+                        // The last three filtered angles; the derivative at k − 1 once k
+                        // is known ([`derivative_at`] sample by sample).
+                        let mut window = [0.0; 3];
+                        position_filter.filtfilt_blocks(
+                            n,
+                            0..n,
+                            |k| [log.q[i][k]],
+                            |k, y| {
+                                window = [window[1], window[2], y[0]];
+                                if k == 1 {
+                                    motion[0][i][0] = (window[2] - window[1]) / dt;
+                                } else if k >= 2 {
+                                    motion[k - 1][i][0] = (window[2] - window[0]) / (2.0 * dt);
+                                }
+                                if k + 1 == n && n >= 2 {
+                                    motion[k][i][0] = (window[2] - window[1]) / dt;
+                                }
+                                if i == 1 {
+                                    q2.push(y[0]);
+                                }
+                            },
+                        );
                     }
-                };
-                for (m, v) in motion.iter_mut().zip(&v) {
-                    m[i][0] = *v;
                 }
             }
-            let q2 = q2.unwrap_or_else(|| filtered(&log.q[1]));
+            if log.dq.is_some() {
+                position_filter.filtfilt_blocks(n, 0..n, |k| [log.q[1][k]], |_, y| q2.push(y[0]));
+            }
             let accel = |motion: &[[[f64; 2]; 2]], i: usize, k: usize| {
                 derivative_at(|j| motion[j][i][0], n, k, dt)
             };
@@ -415,11 +464,11 @@ impl Dataset {
         self.yy.max(f64::MIN_POSITIVE)
     }
 
-    #[inline]
-    fn weight(&self, row: usize) -> [f64; 2] {
-        match &self.weights {
-            Some(w) => [w[0][row], w[1][row]],
-            None => [1.0, 1.0],
+    /// The row weights, for rows taken in increasing order.
+    fn weights(&self) -> Weights<'_> {
+        Weights {
+            lists: self.weights.as_ref().map(|w| [&w[0][..], &w[1][..]]),
+            next: [0, 0],
         }
     }
 
@@ -448,9 +497,10 @@ impl Dataset {
         // Per joint: the ten products of [Y_m1, Y_m2, Y_m4, v] with each other, four
         // with y, and y².
         let mut sums = Sums::<30>::new(self.n);
+        let mut weights = self.weights();
         for row in 0..self.n {
             let fixed = self.fixed(row);
-            let w = self.weight(row);
+            let w = weights.at(row);
             let mut t = [0.0; 30];
             for i in 0..2 {
                 let cols = fixed[i].columns();
@@ -493,6 +543,7 @@ impl Dataset {
         mut visit: impl FnMut(usize, &[Fixed; 2], [f64; 2], &[f64; L]),
     ) {
         let mut offset = 0;
+        let mut weights = self.weights();
         for log in &self.logs {
             log.torque_filter.filtfilt_blocks(
                 log.len,
@@ -500,7 +551,7 @@ impl Dataset {
                 |k| lanes(&log.motion[k]),
                 |k, f| {
                     let row = offset + k - log.lo;
-                    visit(row, &self.fixed(row), self.weight(row), f);
+                    visit(row, &self.fixed(row), weights.at(row), f);
                 },
             );
             offset += log.hi - log.lo;
@@ -719,9 +770,10 @@ impl Dataset {
                 // The columns as the sweep of the linear solutions stored them: the same
                 // numbers the filter would produce again.
                 Some(t) => {
+                    let mut weights = self.weights();
                     for (row, lanes) in t.iter().enumerate() {
                         let phi = std::array::from_fn(|l| lanes[4 * (l / 2) + 2 * i + l % 2]);
-                        add(&self.fixed(row)[i], self.weight(row)[i], &phi);
+                        add(&self.fixed(row)[i], weights.at(row)[i], &phi);
                     }
                 }
                 None => self.sweep_joint::<{ 2 * (NN + 1) }>(i, &points, |_, fixed, w, phi| {
@@ -765,11 +817,21 @@ impl Dataset {
             k * sigma.max(1e-12)
         });
         let weights = [0, 1].map(|i| {
-            let mut w = self.absolute_residuals(i, e);
-            for x in w.iter_mut() {
-                *x = if *x <= limits[i] { 1.0 } else { limits[i] / *x };
-            }
-            w
+            let abs = self.absolute_residuals(i, e);
+            abs.iter()
+                .enumerate()
+                // As `if |r| ≤ limit { 1 } else { limit/|r| }`, NaN included.
+                .filter(|(_, x)| {
+                    !matches!(
+                        (**x).partial_cmp(&limits[i]),
+                        Some(Ordering::Less | Ordering::Equal)
+                    )
+                })
+                .map(|(row, x)| {
+                    let row = u32::try_from(row).expect("fewer than 2^32 samples");
+                    (row, limits[i] / x)
+                })
+                .collect()
         });
         self.weights = Some(weights);
         self.refresh_gram();

@@ -90,9 +90,13 @@ fn reflect<const L: usize>(end: &[f64; L], v: &[f64; L]) -> [f64; L] {
 }
 
 /// Outputs computed per block of [`LowPass::filtfilt_blocks`]: long enough that the
-/// warm-up of each block costs a few per cent, short enough that a block of many lanes
-/// stays in the cache.
-const BLOCK: usize = 1 << 15;
+/// warm-up of each block costs a few per cent of a sweep, short enough that a block of
+/// many lanes stays small (3 MB at 20 lanes).
+const BLOCK: usize = 1 << 14;
+
+/// Ranges of up to this many outputs are filtered as one block, with the arithmetic of
+/// `filtfilt` itself (a 65 s log at 1 kHz).
+const SINGLE_BLOCK: usize = 1 << 16;
 
 /// A digital Butterworth low-pass filter of even order, as cascaded second-order
 /// sections, designed by the bilinear transform with pre-warped cut-off.
@@ -210,8 +214,8 @@ impl LowPass {
     /// started [`LowPass::warm_up`] samples beyond its end from the steady state there,
     /// instead of from the end of the signal. The backward recursion forgets its start by
     /// a factor below 1e-18 over that distance, so the outputs equal `filtfilt`'s to
-    /// rounding; where the range's last block reaches within the warm-up of the end of the
-    /// signal (any log of up to 32768 kept samples), the arithmetic is `filtfilt`'s own.
+    /// rounding; a range of up to 65 536 outputs is one block, filtered with `filtfilt`'s
+    /// own arithmetic.
     /// `input` is called more than once for the samples whose reflection pads the ends.
     pub fn filtfilt_blocks<const L: usize>(
         &self,
@@ -251,10 +255,15 @@ impl LowPass {
             forward.step(&mut v);
             next += 1;
         }
-        let mut ahead: Vec<[f64; L]> = Vec::with_capacity(BLOCK + self.warm_up);
+        let block = if end - start <= SINGLE_BLOCK {
+            end - start
+        } else {
+            BLOCK
+        };
+        let mut ahead: Vec<[f64; L]> = Vec::with_capacity(block + self.warm_up);
         let mut base = start;
         while base < end {
-            let stop = (base + BLOCK).min(end);
+            let stop = (base + block).min(end);
             let horizon = (stop + self.warm_up).min(total);
             while next < horizon {
                 let mut v = padded(next);
@@ -383,7 +392,7 @@ mod tests {
     fn blocks_filter_like_the_whole_signal() {
         // Long enough for several blocks, at a cut-off as low as the torque filter's.
         let f = LowPass::butterworth(4, 8.0, 1000.0).unwrap();
-        let n = 3 * BLOCK + 1234;
+        let n = SINGLE_BLOCK + 3 * BLOCK + 1234;
         let x: Vec<[f64; 2]> = (0..n)
             .map(|k| {
                 let t = k as f64 * 1e-3;

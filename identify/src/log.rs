@@ -263,7 +263,7 @@ impl ExperimentLog {
             1.0
         };
         let mut data: Vec<Vec<f64>> = vec![Vec::new(); wanted.len()];
-        let mut lines: Vec<usize> = Vec::new();
+        let mut lines = Lines::default();
         let mut record = csv::StringRecord::new();
         loop {
             let more = csv.read_record(&mut record).map_err(|e| {
@@ -275,7 +275,7 @@ impl ExperimentLog {
             }
             let line = record
                 .position()
-                .map_or(lines.len() + 2, |p| p.line() as usize);
+                .map_or(lines.rows + 2, |p| p.line() as usize);
             for (k, &(col, name, angle)) in wanted.iter().enumerate() {
                 let cell = record.get(col).unwrap_or("");
                 let value: f64 = cell.parse().map_err(|_| {
@@ -299,7 +299,7 @@ impl ExperimentLog {
         if n < options.min_samples {
             return Err(IdentifyError::data(
                 origin,
-                lines.last().copied().unwrap_or(1),
+                lines.last().unwrap_or(1),
                 Some(&cols.time),
                 format!("{n} samples, at least {} needed", options.min_samples),
             ));
@@ -309,7 +309,7 @@ impl ExperimentLog {
             if time[k] <= time[k - 1] {
                 return Err(IdentifyError::data(
                     origin,
-                    lines[k],
+                    lines.of(k),
                     Some(&cols.time),
                     format!(
                         "time {} does not increase (previous {})",
@@ -327,7 +327,7 @@ impl ExperimentLog {
             if (step - dt).abs() > options.sampling_tolerance * dt {
                 return Err(IdentifyError::data(
                     origin,
-                    lines[k],
+                    lines.of(k),
                     Some(&cols.time),
                     format!(
                         "uneven sampling: step {step:.6e} s against the median {dt:.6e} s (tolerance {} %)",
@@ -356,14 +356,14 @@ impl ExperimentLog {
             if reversals[i] == 0 {
                 return Err(IdentifyError::data(
                     origin,
-                    lines[0],
+                    lines.of(0),
                     Some(&cols.q[i]),
                     format!(
                         "no velocity reversal of joint {} in lines {}–{} (speed threshold {} rad/s): \
                          the reversal friction term cannot be identified",
                         i + 1,
-                        lines[0],
-                        lines[n - 1],
+                        lines.of(0),
+                        lines.of(n - 1),
                         options.reversal_speed
                     ),
                 ));
@@ -446,6 +446,37 @@ fn count_reversals(q: &[f64], dt: f64, speed: f64) -> usize {
         }
     }
     count
+}
+
+/// The file line of each data row, kept as the rows where the line runs ahead of the row
+/// count (a quoted cell spanning lines): one entry per such place rather than one per
+/// row.
+#[derive(Debug, Default)]
+struct Lines {
+    /// Rows read.
+    rows: usize,
+    /// `(first row, line of that row − row)` wherever that difference changes.
+    offsets: Vec<(usize, usize)>,
+}
+
+impl Lines {
+    fn push(&mut self, line: usize) {
+        let offset = line - self.rows;
+        if self.offsets.last().is_none_or(|&(_, o)| o != offset) {
+            self.offsets.push((self.rows, offset));
+        }
+        self.rows += 1;
+    }
+
+    /// The line of row `k` (0-based).
+    fn of(&self, k: usize) -> usize {
+        let i = self.offsets.partition_point(|&(row, _)| row <= k);
+        k + self.offsets[i.max(1) - 1].1
+    }
+
+    fn last(&self) -> Option<usize> {
+        self.rows.checked_sub(1).map(|k| self.of(k))
+    }
 }
 
 fn one_line(message: &str) -> String {
