@@ -46,9 +46,123 @@ struct PreparedLog {
     /// Sampling period (s).
     dt: f64,
     torque_filter: LowPass,
-    /// What the friction regressor reads at each sample of the whole log, per joint: the
-    /// velocity (rad/s) and the acceleration of the Gaussian term (rad/s²).
-    motion: Vec<[[f64; 2]; 2]>,
+    /// What the friction regressor reads at each sample of the whole log.
+    motion: Motion,
+}
+
+/// What the friction regressor reads at each sample of a log, per joint: the velocity
+/// (rad/s), and the acceleration of the Gaussian term (rad/s²), a causal first-order
+/// low-pass of the differentiated velocity. The latter is kept only near the ends of the
+/// log, where the filter's padding reads it out of order; elsewhere a sweep, which reads
+/// the samples in order, runs the low-pass again: as cheap as reading it, and a third of
+/// a dataset's memory less.
+#[derive(Debug, Clone)]
+struct Motion {
+    velocity: Vec<[f64; 2]>,
+    dt: f64,
+    /// `1 − exp(−dt/τ)` of the low-pass; `None`: the acceleration itself.
+    alpha: Option<f64>,
+    /// The Gaussian term's acceleration at samples `0..head.len()`, and from `tail_start`.
+    head: Vec<[f64; 2]>,
+    tail_start: usize,
+    tail: Vec<[f64; 2]>,
+}
+
+impl Motion {
+    /// `velocity` (per sample, both joints) and its low-pass of time constant `tau` (or
+    /// none), kept at `edge` samples at each end.
+    fn new(velocity: Vec<[f64; 2]>, dt: f64, tau: Option<f64>, edge: usize) -> Self {
+        let n = velocity.len();
+        let alpha = tau.map(|tau| 1.0 - (-dt / tau).exp());
+        let head_len = edge.min(n);
+        let tail_start = n.saturating_sub(edge).max(head_len);
+        let mut motion = Self {
+            velocity,
+            dt,
+            alpha,
+            head: Vec::new(),
+            tail_start,
+            tail: Vec::new(),
+        };
+        let (mut head, mut tail) = (
+            Vec::with_capacity(head_len),
+            Vec::with_capacity(n - tail_start),
+        );
+        let mut reader = motion.reader();
+        for k in 0..n {
+            let a = reader.filtered(&motion, k);
+            if k < head_len {
+                head.push(a);
+            } else if k >= tail_start {
+                tail.push(a);
+            }
+        }
+        (motion.head, motion.tail) = (head, tail);
+        motion
+    }
+
+    fn len(&self) -> usize {
+        self.velocity.len()
+    }
+
+    /// The differentiated velocity of joint `i` at sample `k` (rad/s²).
+    fn acceleration(&self, i: usize, k: usize) -> f64 {
+        derivative_at(|j| self.velocity[j][i], self.len(), k, self.dt)
+    }
+
+    /// A reader of the samples: in order away from the ends.
+    fn reader(&self) -> MotionReader {
+        MotionReader {
+            state: [0.0; 2],
+            next: 0,
+        }
+    }
+}
+
+/// The state of the Gaussian term's low-pass while a sweep reads a [`Motion`].
+struct MotionReader {
+    state: [f64; 2],
+    /// The sample whose acceleration the state gives next.
+    next: usize,
+}
+
+impl MotionReader {
+    /// `[[v, a]; 2]` of sample `k`: anywhere within the kept ends, in order elsewhere.
+    #[inline]
+    fn at(&mut self, m: &Motion, k: usize) -> [[f64; 2]; 2] {
+        let a = if k < m.head.len() {
+            if k + 1 == m.head.len() {
+                (self.state, self.next) = (m.head[k], k + 1);
+            }
+            m.head[k]
+        } else if k >= m.tail_start {
+            m.tail[k - m.tail_start]
+        } else {
+            self.filtered(m, k)
+        };
+        let v = m.velocity[k];
+        [[v[0], a[0]], [v[1], a[1]]]
+    }
+
+    /// The low-passed acceleration at `k`, the next sample in order.
+    #[inline]
+    fn filtered(&mut self, m: &Motion, k: usize) -> [f64; 2] {
+        assert_eq!(k, self.next, "samples in order away from the ends");
+        for i in 0..2 {
+            let a = m.acceleration(i, k);
+            self.state[i] = match m.alpha {
+                // Causal first-order low-pass `ẏ = (a − y)/τ`, exact for a signal held
+                // over each step, starting at the first acceleration.
+                Some(alpha) => {
+                    let y = if k == 0 { a } else { self.state[i] };
+                    y + alpha * (a - y)
+                }
+                None => a,
+            };
+        }
+        self.next += 1;
+        self.state
+    }
 }
 
 /// The filtered columns of one joint at one kept sample that do not depend on `ωs, d, c,
@@ -317,10 +431,10 @@ impl Dataset {
         for (log, (dt, position_filter, torque_filter, trim)) in logs.iter().zip(plans) {
             let n = log.len();
             let (lo, hi) = (trim, n - trim);
-            // Velocities straight into `motion`, differentiated from the filtered angles as
+            // Velocities straight into `velocity`, differentiated from the filtered angles as
             // the filter produces them; the filtered angle of joint 2 is kept for the
             // regressor.
-            let mut motion = vec![[[0.0; 2]; 2]; n];
+            let mut velocity = vec![[0.0; 2]; n];
             let mut q2 = Vec::with_capacity(n);
             for i in 0..2 {
                 match &log.dq {
@@ -329,7 +443,7 @@ impl Dataset {
                         0..n,
                         |k| [dq[i][k]],
                         |k, y| {
-                            motion[k][i][0] = y[0];
+                            velocity[k][i] = y[0];
                         },
                     ),
                     None => {
@@ -343,12 +457,12 @@ impl Dataset {
                             |k, y| {
                                 window = [window[1], window[2], y[0]];
                                 if k == 1 {
-                                    motion[0][i][0] = (window[2] - window[1]) / dt;
+                                    velocity[0][i] = (window[2] - window[1]) / dt;
                                 } else if k >= 2 {
-                                    motion[k - 1][i][0] = (window[2] - window[0]) / (2.0 * dt);
+                                    velocity[k - 1][i] = (window[2] - window[0]) / (2.0 * dt);
                                 }
                                 if k + 1 == n && n >= 2 {
-                                    motion[k][i][0] = (window[2] - window[1]) / dt;
+                                    velocity[k][i] = (window[2] - window[1]) / dt;
                                 }
                                 if i == 1 {
                                     q2.push(y[0]);
@@ -361,29 +475,10 @@ impl Dataset {
             if log.dq.is_some() {
                 position_filter.filtfilt_blocks(n, 0..n, |k| [log.q[1][k]], |_, y| q2.push(y[0]));
             }
-            let accel = |motion: &[[[f64; 2]; 2]], i: usize, k: usize| {
-                derivative_at(|j| motion[j][i][0], n, k, dt)
-            };
-            for i in 0..2 {
-                match settings.accel_filter_tau {
-                    // Causal first-order low-pass `ẏ = (a − y)/τ`, exact for a signal held
-                    // over each step, starting at the first acceleration.
-                    Some(tau) => {
-                        let alpha = 1.0 - (-dt / tau).exp();
-                        let mut y = accel(&motion, i, 0);
-                        for k in 0..n {
-                            let a = accel(&motion, i, k);
-                            y += alpha * (a - y);
-                            motion[k][i][1] = y;
-                        }
-                    }
-                    None => {
-                        for k in 0..n {
-                            motion[k][i][1] = accel(&motion, i, k);
-                        }
-                    }
-                }
-            }
+            // The torque filter's padding reads the friction inputs out of order within
+            // its length of each end.
+            let edge = torque_filter.padding(n) + 2;
+            let motion = Motion::new(velocity, dt, settings.accel_filter_tau, edge);
             // Known-inertia torque and mass columns, the held torque and the velocity,
             // all filtered in one pass of twelve lanes.
             let held = |i: usize, k: usize| -> f64 {
@@ -395,8 +490,9 @@ impl Dataset {
                 }
             };
             let raw = |k: usize| -> [f64; 12] {
-                let dq = Vector2::new(motion[k][0][0], motion[k][1][0]);
-                let ddq = Vector2::new(accel(&motion, 0, k), accel(&motion, 1, k));
+                let v = motion.velocity[k];
+                let dq = Vector2::new(v[0], v[1]);
+                let ddq = Vector2::new(motion.acceleration(0, k), motion.acceleration(1, k));
                 let (t0, y) = regressor.eval(q2[k], &dq, &ddq);
                 debug_assert_eq!(y[0][1], 0.0, "m1 acts on joint 1 alone");
                 let mut out = [0.0; 12];
@@ -407,7 +503,7 @@ impl Dataset {
                         y[0][i],
                         y[1][i],
                         y[2][i],
-                        motion[k][i][0],
+                        v[i],
                     ]);
                 }
                 out
@@ -545,10 +641,11 @@ impl Dataset {
         let mut offset = 0;
         let mut weights = self.weights();
         for log in &self.logs {
+            let mut reader = log.motion.reader();
             log.torque_filter.filtfilt_blocks(
                 log.len,
                 log.lo..log.hi,
-                |k| lanes(&log.motion[k]),
+                |k| lanes(&reader.at(&log.motion, k)),
                 |k, f| {
                     let row = offset + k - log.lo;
                     visit(row, &self.fixed(row), weights.at(row), f);

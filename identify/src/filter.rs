@@ -216,12 +216,15 @@ impl LowPass {
     /// a factor below 1e-18 over that distance, so the outputs equal `filtfilt`'s to
     /// rounding; a range of up to 65 536 outputs is one block, filtered with `filtfilt`'s
     /// own arithmetic.
-    /// `input` is called more than once for the samples whose reflection pads the ends.
+    /// `input` is called for `0` and `n − 1`, then for the samples within
+    /// [`LowPass::padding`] of the start whose reflection pads it, then for every sample
+    /// in order, then for those near the end whose reflection pads it: samples more than
+    /// the padding away from both ends are read once each, in order.
     pub fn filtfilt_blocks<const L: usize>(
         &self,
         n: usize,
         range: std::ops::Range<usize>,
-        input: impl Fn(usize) -> [f64; L],
+        mut input: impl FnMut(usize) -> [f64; L],
         mut visit: impl FnMut(usize, &[f64; L]),
     ) {
         assert!(range.end <= n, "range within the signal");
@@ -237,7 +240,7 @@ impl LowPass {
         let total = n + 2 * pad;
         let (first, last) = (input(0), input(n - 1));
         // The padded signal, as `filtfilt_lanes` builds it.
-        let padded = |j: usize| -> [f64; L] {
+        let mut padded = |j: usize| -> [f64; L] {
             if j < pad {
                 reflect(&first, &input(pad - j))
             } else if j < pad + n {
@@ -286,6 +289,11 @@ impl LowPass {
             ahead.drain(..stop - base);
             base = stop;
         }
+    }
+
+    /// Samples of reflected signal added at each end of a signal of `n` samples.
+    pub fn padding(&self, n: usize) -> usize {
+        self.pad.min(n.saturating_sub(1))
     }
 
     /// Samples at each end that the edge transient of [`LowPass::filtfilt`] may disturb.
