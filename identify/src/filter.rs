@@ -211,9 +211,9 @@ impl LowPass {
     /// input(n − 1)` at the samples `range`, streamed: `visit(k, y_k)` for `k` ascending,
     /// with no `n`-length buffer. The forward pass runs once over the whole (padded)
     /// signal, as in `filtfilt`; the backward pass runs over blocks of outputs, each
-    /// started [`LowPass::warm_up`] samples beyond its end from the steady state there,
-    /// instead of from the end of the signal. The backward recursion forgets its start by
-    /// a factor below 1e-18 over that distance, so the outputs equal `filtfilt`'s to
+    /// started a warm-up `W` beyond its end (`|p|^W < 1e-18` for the slowest pole `p`),
+    /// from the steady state there, instead of from the end of the signal. The backward
+    /// recursion forgets its start by that factor, so the outputs equal `filtfilt`'s to
     /// rounding; a range of up to 65 536 outputs is one block, filtered with `filtfilt`'s
     /// own arithmetic.
     /// `input` is called for `0` and `n − 1`, then for the samples within

@@ -67,7 +67,7 @@ pub struct FitSettings {
     pub robust_rounds: usize,
     /// Huber threshold in robust standard deviations of the residual.
     pub huber_k: f64,
-    /// Refine the separable estimate by output error ([`crate::refine`]) with these
+    /// Refine the separable estimate by output error ([`mod@crate::refine`]) with these
     /// settings; `None` (the default) stops at the separable fit.
     pub refine: Option<RefineSettings>,
     /// The logged torque at `t_k` was held until `t_{k+1}` (a drive's zero-order hold),

@@ -35,6 +35,7 @@ pub mod regressor;
 pub mod report;
 pub mod search;
 pub mod stats;
+mod sweep;
 pub mod synth;
 
 pub use dataset::{Dataset, TorqueComparison};
