@@ -121,6 +121,10 @@ pub struct LogOptions {
     /// Speed (rad/s) a joint must exceed on both sides of zero for a velocity reversal to
     /// count; below it, encoder noise at rest would count as reversals.
     pub reversal_speed: f64,
+    /// Keep the reference columns `qd1, qd2` where the log has them (they are still
+    /// checked). Only the output-error refinement reads them; a caller that will not
+    /// refine saves their memory, 16 bytes a sample.
+    pub reference: bool,
 }
 
 impl Default for LogOptions {
@@ -132,6 +136,7 @@ impl Default for LogOptions {
             sampling_tolerance: 0.02,
             min_samples: 500,
             reversal_speed: 0.01,
+            reference: true,
         }
     }
 }
@@ -234,7 +239,7 @@ impl ExperimentLog {
             )),
         };
         let dq_cols = optional_pair(&cols.dq)?;
-        let ref_cols = optional_pair(&cols.reference)?;
+        let ref_cols = optional_pair(&cols.reference)?.filter(|_| options.reference);
 
         // Every column read, with its name for messages and whether it is an angle.
         let mut wanted: Vec<(usize, &str, bool)> = vec![
@@ -258,7 +263,7 @@ impl ExperimentLog {
             1.0
         };
         let mut data: Vec<Vec<f64>> = vec![Vec::new(); wanted.len()];
-        let mut lines: Vec<usize> = Vec::new();
+        let mut lines = Lines::default();
         let mut record = csv::StringRecord::new();
         loop {
             let more = csv.read_record(&mut record).map_err(|e| {
@@ -270,7 +275,7 @@ impl ExperimentLog {
             }
             let line = record
                 .position()
-                .map_or(lines.len() + 2, |p| p.line() as usize);
+                .map_or(lines.rows + 2, |p| p.line() as usize);
             for (k, &(col, name, angle)) in wanted.iter().enumerate() {
                 let cell = record.get(col).unwrap_or("");
                 let value: f64 = cell.parse().map_err(|_| {
@@ -294,7 +299,7 @@ impl ExperimentLog {
         if n < options.min_samples {
             return Err(IdentifyError::data(
                 origin,
-                lines.last().copied().unwrap_or(1),
+                lines.last().unwrap_or(1),
                 Some(&cols.time),
                 format!("{n} samples, at least {} needed", options.min_samples),
             ));
@@ -304,7 +309,7 @@ impl ExperimentLog {
             if time[k] <= time[k - 1] {
                 return Err(IdentifyError::data(
                     origin,
-                    lines[k],
+                    lines.of(k),
                     Some(&cols.time),
                     format!(
                         "time {} does not increase (previous {})",
@@ -322,7 +327,7 @@ impl ExperimentLog {
             if (step - dt).abs() > options.sampling_tolerance * dt {
                 return Err(IdentifyError::data(
                     origin,
-                    lines[k],
+                    lines.of(k),
                     Some(&cols.time),
                     format!(
                         "uneven sampling: step {step:.6e} s against the median {dt:.6e} s (tolerance {} %)",
@@ -351,14 +356,14 @@ impl ExperimentLog {
             if reversals[i] == 0 {
                 return Err(IdentifyError::data(
                     origin,
-                    lines[0],
+                    lines.of(0),
                     Some(&cols.q[i]),
                     format!(
                         "no velocity reversal of joint {} in lines {}–{} (speed threshold {} rad/s): \
                          the reversal friction term cannot be identified",
                         i + 1,
-                        lines[0],
-                        lines[n - 1],
+                        lines.of(0),
+                        lines.of(n - 1),
                         options.reversal_speed
                     ),
                 ));
@@ -441,6 +446,37 @@ fn count_reversals(q: &[f64], dt: f64, speed: f64) -> usize {
         }
     }
     count
+}
+
+/// The file line of each data row, kept as the rows where the line runs ahead of the row
+/// count (a quoted cell spanning lines): one entry per such place rather than one per
+/// row.
+#[derive(Debug, Default)]
+struct Lines {
+    /// Rows read.
+    rows: usize,
+    /// `(first row, line of that row − row)` wherever that difference changes.
+    offsets: Vec<(usize, usize)>,
+}
+
+impl Lines {
+    fn push(&mut self, line: usize) {
+        let offset = line - self.rows;
+        if self.offsets.last().is_none_or(|&(_, o)| o != offset) {
+            self.offsets.push((self.rows, offset));
+        }
+        self.rows += 1;
+    }
+
+    /// The line of row `k` (0-based).
+    fn of(&self, k: usize) -> usize {
+        let i = self.offsets.partition_point(|&(row, _)| row <= k);
+        k + self.offsets[i.max(1) - 1].1
+    }
+
+    fn last(&self) -> Option<usize> {
+        self.rows.checked_sub(1).map(|k| self.of(k))
+    }
 }
 
 fn one_line(message: &str) -> String {
@@ -598,6 +634,26 @@ mod tests {
         assert!((log.tau[0][3] - 7.5).abs() < 1e-12 && (log.tau[1][3] + 3.0).abs() < 1e-12);
         assert!((log.reference.as_ref().unwrap()[1][10] - log.q[1][10]).abs() < 1e-15);
         assert!(ColumnMap::parse("q3=x").is_err());
+    }
+
+    #[test]
+    fn reference_columns_are_kept_only_when_asked() {
+        let mut s = String::from("time,q1,q2,tau1,tau2,qd1,qd2\n");
+        for k in 0..1000 {
+            let t = k as f64 * 1e-3;
+            let (a, b) = ((6.0 * t).sin(), (8.0 * t).cos());
+            s += &format!("{t},{a},{b},0.1,0.2,{a},{b}\n");
+        }
+        assert!(read(&s).unwrap().reference.is_some());
+        let lean = LogOptions {
+            reference: false,
+            ..LogOptions::default()
+        };
+        let log = ExperimentLog::from_reader(s.as_bytes(), "lean.csv", &lean).unwrap();
+        assert!(log.reference.is_none());
+        // A broken pair is still an error.
+        let broken = s.replace("qd2", "other");
+        assert!(ExperimentLog::from_reader(broken.as_bytes(), "b.csv", &lean).is_err());
     }
 
     #[test]

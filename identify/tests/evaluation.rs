@@ -531,13 +531,13 @@ fn bad_settings_are_errors_not_panics() {
 }
 
 fn estimate(name: &'static str, value: f64, half_width: f64) -> ParameterEstimate {
+    let parameter = scara_identify::params::Parameter::ALL
+        .into_iter()
+        .find(|p| p.spec().name == name)
+        .expect("a parameter's name");
     ParameterEstimate {
-        name,
-        unit: "",
-        value,
-        std_error: half_width / 1.96,
         ci95: (value - half_width, value + half_width),
-        at_bound: false,
+        ..ParameterEstimate::new(parameter, value, half_width / 1.96, false)
     }
 }
 

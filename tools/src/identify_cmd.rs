@@ -11,7 +11,7 @@ use nalgebra::Vector2;
 use scara_identify::{
     demo_truth, design, fitted_params, fitted_toml, identify, standard_excitation, synthesize,
     ColumnMap, CurrentScaling, ExciteSettings, ExperimentLog, FitReport, FitSettings, FitStatus,
-    LogOptions, RefineSettings, SynthSettings, TorqueComparison, PARAM_NAMES,
+    Identification, LogOptions, RefineSettings, SynthSettings, TorqueComparison, PARAM_NAMES,
 };
 use scara_models::{ControlLaw, GaussianForm, Pid, RobotParams};
 
@@ -188,6 +188,8 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         } else {
             None
         },
+        // Only the refinement reads the reference columns.
+        reference: args.refine,
         ..LogOptions::default()
     };
     // Everything is read and checked before anything is written.
@@ -233,7 +235,11 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
     };
     let result = identify(&logs, validation.as_ref(), &robot, &settings, &progress);
     bar.finish_and_clear();
-    let (report, data, held_out) = result?;
+    let Identification {
+        report,
+        data,
+        held_out,
+    } = result?;
     if let FitStatus::LinearStepFailed(why) = &report.status {
         bail!("the fit failed: its bounded linear step did not solve ({why}); nothing written");
     }
@@ -247,11 +253,16 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
     outputs.stage_bytes(&args.out, text.as_bytes())?;
     if let Some(dir) = &args.report {
         std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
-        let fitted = data.comparison(&report.estimate);
+        let fitted = data.comparison(&logs, &report.estimate)?;
         for (k, c) in fitted.iter().enumerate() {
             plot_comparison(&outputs, &dir.join(format!("fit-{}.png", k + 1)), c)?;
         }
-        let validated = held_out.map(|v| v.comparison(&report.estimate));
+        let validated = match (&held_out, &validation) {
+            (Some(v), Some(log)) => {
+                Some(v.comparison(std::slice::from_ref(log), &report.estimate)?)
+            }
+            _ => None,
+        };
         if let Some(v) = validated.as_ref().and_then(|v| v.first()) {
             plot_comparison(&outputs, &dir.join("validation.png"), v)?;
         }
@@ -351,8 +362,8 @@ fn report_markdown(
     s += "| parameter | value | std. error | 95 % interval | unit | note |\n|---|---|---|---|---|---|\n";
     for p in &report.parameters {
         let mut note = Vec::new();
-        if p.name == "m1" {
-            note.push("weakly identifiable (enters only through a, sensitivity c1²)");
+        if let Some(n) = p.spec().note {
+            note.push(n);
         }
         if p.at_bound {
             note.push("at a bound; interval ignores it");

@@ -23,8 +23,8 @@ use super::plant::{
 use super::trajectories::{random_fourier, FourierPeak, PointToPoint};
 use crate::error::IdentifyError;
 use crate::excite::ExciteSettings;
-use crate::fit::{Estimate, NP};
 use crate::log::{ExperimentLog, LogOptions};
+use crate::params::{Estimate, NP};
 
 /// The controller that closes the loop in a class.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

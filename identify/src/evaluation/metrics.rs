@@ -25,7 +25,9 @@ use std::collections::BTreeMap;
 
 use crate::error::IdentifyError;
 use crate::filter::LowPass;
-use crate::fit::{FitSettings, ParameterEstimate, NP, PARAM_NAMES};
+use crate::fit::FitSettings;
+use crate::params::{NP, PARAM_NAMES};
+use crate::report::ParameterEstimate;
 
 /// The flag a parameter estimate carries, if any: its reason.
 ///

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use super::classes::{ClassSpec, TrajectorySpec};
 use super::metrics::{covers, flag_of, relative_error, TargetVerdict, TARGETS};
 use super::run::{ClassRun, MatrixResult};
-use crate::fit::PARAM_NAMES;
+use crate::params::PARAM_NAMES;
 
 fn percent(x: f64) -> String {
     if x.is_nan() {

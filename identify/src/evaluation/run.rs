@@ -9,7 +9,8 @@ use scara_models::RobotParams;
 use super::classes::{generate, true_values, ClassSpec, Experiment};
 use super::metrics::{noise_floor, summarise, ClassSummary, FitOutcome, LogOutcome};
 use crate::error::IdentifyError;
-use crate::fit::{identify, Estimate, FitSettings};
+use crate::fit::{identify, FitSettings, Identification};
+use crate::params::Estimate;
 use crate::refine::{refine, RefineSettings};
 
 /// Which fit a row of the matrix reports.
@@ -135,7 +136,7 @@ struct JobResult {
 
 fn fit_outcome(
     experiment: &Experiment,
-    truth: &[Option<f64>; crate::fit::NP],
+    truth: &[Option<f64>; crate::params::NP],
     settings: &MatrixSettings,
     refine_too: bool,
 ) -> (
@@ -156,7 +157,7 @@ fn fit_outcome(
     let fitted = identify(logs, None, &robot, &settings.fit, &|_, _| {});
     let separable_seconds = start.elapsed().as_secs_f64();
     let (report, data) = match fitted {
-        Ok((report, data, _)) => (report, data),
+        Ok(Identification { report, data, .. }) => (report, data),
         Err(e) => {
             let refined = refine_too.then(|| Err(format!("no separable fit: {e}")));
             return (Err(e.to_string()), refined);
@@ -209,7 +210,7 @@ fn job(class: &ClassSpec, robot: usize, settings: &MatrixSettings) -> JobResult 
             let outcome = |why: String| LogOutcome {
                 robot,
                 file: super::classes::log_name(class, robot),
-                truth: [None; crate::fit::NP],
+                truth: [None; crate::params::NP],
                 fit: Err(why),
             };
             let why = format!("log not written: {e}");
