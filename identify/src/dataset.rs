@@ -130,6 +130,13 @@ pub struct Dataset {
     /// with their weights, in row order (the rest, most rows, weigh 1); `None` while all
     /// do.
     weights: Option<[Vec<(u32, f64)>; 2]>,
+    /// Per joint, the kept rows in dwells at rest ([`RestDwell`]), in row order: they
+    /// weigh 0 in every fit, whatever the robust weights.
+    rest: [Vec<u32>; 2],
+    /// Per joint, the kept rows near a velocity reversal outside the dwells (within half
+    /// a period of the torque filter's cut-off of a sign change of the velocity), in row
+    /// order: where friction switches.
+    reversal: [Vec<u32>; 2],
     /// Weighted Gram matrix of `[Y_m1, Y_m2, Y_m4, v]` per joint, and products with `y`.
     fixed_gram: [[[f64; 4]; 4]; 2],
     fixed_h: [[f64; 4]; 2],
@@ -190,6 +197,8 @@ impl Dataset {
             sign: settings.sign,
             rows: Vec::with_capacity(kept),
             weights: None,
+            rest: [Vec::new(), Vec::new()],
+            reversal: [Vec::new(), Vec::new()],
             fixed_gram: [[[0.0; 4]; 4]; 2],
             fixed_h: [[0.0; 4]; 2],
             yy: 0.0,
@@ -244,6 +253,14 @@ impl Dataset {
             // The torque filter's padding reads the friction inputs out of order within
             // its length of each end.
             let edge = torque_filter.padding(n) + 2;
+            let row0 = data.rows.len();
+            for i in 0..2 {
+                let v = |k: usize| velocity[k][i];
+                let (rest, reversal) = regimes(v, lo, hi, dt, settings, torque_filter.cutoff);
+                let row = |k: usize| u32::try_from(row0 + k - lo).expect("fewer than 2^32 samples");
+                data.rest[i].extend(rest.into_iter().map(row));
+                data.reversal[i].extend(reversal.into_iter().map(row));
+            }
             let motion = Motion::new(velocity, dt, settings.accel_filter_tau, edge);
             // Known-inertia torque and mass columns, the held torque and the velocity,
             // all filtered in one pass of twelve lanes.
@@ -301,14 +318,82 @@ impl Dataset {
                 motion,
             });
         }
-        data.refresh_gram();
+        data.reset_weights();
         Ok(data)
     }
 
-    /// Unit weights on every row: the plain least squares the fit starts with.
+    /// Unit weights on every row outside the dwells at rest, which weigh 0: the plain
+    /// least squares the fit starts with.
     pub(crate) fn reset_weights(&mut self) {
-        self.weights = None;
+        self.weights = self.rest_weights();
         self.refresh_gram();
+    }
+
+    /// The weights that exclude the dwells at rest and nothing else; `None` without
+    /// dwells.
+    fn rest_weights(&self) -> Option<[Vec<(u32, f64)>; 2]> {
+        if self.rest.iter().all(Vec::is_empty) {
+            return None;
+        }
+        Some([0, 1].map(|i| self.rest[i].iter().map(|&r| (r, 0.0)).collect()))
+    }
+
+    /// Rows fitted per joint: the kept rows outside the dwells at rest.
+    pub fn fitted_rows(&self) -> [usize; 2] {
+        [0, 1].map(|i| self.n - self.rest[i].len())
+    }
+
+    /// Residuals fitted (both joints): [`Dataset::residual_count`] less the rows in
+    /// dwells at rest.
+    pub fn fitted_count(&self) -> usize {
+        self.fitted_rows().iter().sum()
+    }
+
+    /// Per joint, the kept rows in dwells at rest ([`RestDwell`]), in row order.
+    pub fn rest_rows(&self) -> [&[u32]; 2] {
+        [&self.rest[0][..], &self.rest[1][..]]
+    }
+
+    /// Per joint, the kept rows near a velocity reversal outside the dwells, in row
+    /// order.
+    pub fn reversal_rows(&self) -> [&[u32]; 2] {
+        [&self.reversal[0][..], &self.reversal[1][..]]
+    }
+
+    /// Per joint, the share of the residual energy `Σ r²` of estimate `e` over all kept
+    /// rows that falls in the dwells at rest and near reversals, with the share of the
+    /// rows there: where the residual concentrates ([`RegimeShares`]).
+    pub fn regime_shares(&self, e: &Estimate) -> [RegimeShares; 2] {
+        let mut energy = [[0.0; 3]; 2];
+        let mut next = [[0usize; 2]; 2];
+        self.sweep::<4>(std::slice::from_ref(&e.nonlinear), |row, fixed, _, phi| {
+            for i in 0..2 {
+                let r = fixed[i].residual(i, &e.linear, (phi[2 * i], phi[2 * i + 1]));
+                let lists = [&self.rest[i], &self.reversal[i]];
+                let mut regime = 2;
+                for (k, list) in lists.iter().enumerate() {
+                    if list.get(next[i][k]).is_some_and(|&x| x as usize == row) {
+                        next[i][k] += 1;
+                        regime = regime.min(k);
+                    }
+                }
+                energy[i][regime] += r * r;
+            }
+        });
+        [0, 1].map(|i| {
+            let total = energy[i].iter().sum::<f64>().max(f64::MIN_POSITIVE);
+            let n = self.n.max(1) as f64;
+            RegimeShares {
+                rest: (
+                    energy[i][0] / total,
+                    self.rest[i].len() as f64 / n,
+                ),
+                reversal: (
+                    energy[i][1] / total,
+                    self.reversal[i].len() as f64 / n,
+                ),
+            }
+        })
     }
 
     /// The form of the Gaussian reversal term of the regressor (the robot description's).
@@ -672,27 +757,41 @@ impl Dataset {
         // The residuals do not depend on the weights: the old ones go first, and each
         // joint's residuals are computed twice (for the median, then for the weights)
         // rather than kept, so that no more than one residual vector is alive at once.
+        // Rows at rest weigh 0 and take no part in the robust scale.
         self.weights = None;
         let limits = [0, 1].map(|i| {
             let mut abs = self.absolute_residuals(i, e);
+            let mut rest = self.rest[i].iter().peekable();
+            let mut row = 0;
+            abs.retain(|_| {
+                let at_rest = rest.next_if(|&&r| r as usize == row).is_some();
+                row += 1;
+                !at_rest
+            });
+            if abs.is_empty() {
+                return 0.0;
+            }
             let mid = abs.len() / 2;
             let sigma = 1.4826 * *abs.select_nth_unstable_by(mid, f64::total_cmp).1;
             k * sigma.max(1e-12)
         });
         let weights = [0, 1].map(|i| {
             let abs = self.absolute_residuals(i, e);
+            let mut rest = self.rest[i].iter().peekable();
             abs.iter()
                 .enumerate()
-                // As `if |r| ≤ limit { 1 } else { limit/|r| }`, NaN included.
-                .filter(|(_, x)| {
-                    !matches!(
-                        (**x).partial_cmp(&limits[i]),
-                        Some(Ordering::Less | Ordering::Equal)
-                    )
-                })
-                .map(|(row, x)| {
+                .filter_map(|(row, x)| {
+                    let at_rest = rest.next_if(|&&r| r as usize == row).is_some();
                     let row = u32::try_from(row).expect("fewer than 2^32 samples");
-                    (row, limits[i] / x)
+                    if at_rest {
+                        return Some((row, 0.0));
+                    }
+                    // As `if |r| ≤ limit { 1 } else { limit/|r| }`, NaN included.
+                    (!matches!(
+                        x.partial_cmp(&limits[i]),
+                        Some(Ordering::Less | Ordering::Equal)
+                    ))
+                    .then(|| (row, limits[i] / x))
                 })
                 .collect()
         });
@@ -700,16 +799,23 @@ impl Dataset {
         self.refresh_gram();
     }
 
-    /// RMS of the filtered torque residual per joint for estimate `e` (N·m).
+    /// RMS of the filtered torque residual per joint for estimate `e` over the fitted
+    /// rows (outside the dwells at rest) (N·m).
     pub fn residual_rms(&self, e: &Estimate) -> [f64; 2] {
         let mut sum = [-0.0; 2];
-        self.sweep::<4>(std::slice::from_ref(&e.nonlinear), |_, fixed, _, phi| {
+        let mut next = [0usize; 2];
+        self.sweep::<4>(std::slice::from_ref(&e.nonlinear), |row, fixed, _, phi| {
             for i in 0..2 {
+                if self.rest[i].get(next[i]).is_some_and(|&r| r as usize == row) {
+                    next[i] += 1;
+                    continue;
+                }
                 let r = fixed[i].residual(i, &e.linear, (phi[2 * i], phi[2 * i + 1]));
                 sum[i] += r * r;
             }
         });
-        sum.map(|s| (s / self.n.max(1) as f64).sqrt())
+        let rows = self.fitted_rows();
+        [0, 1].map(|i| (sum[i] / rows[i].max(1) as f64).sqrt())
     }
 
     /// Measured against predicted filtered torque, log by log, for plots: `logs` are the
@@ -890,6 +996,95 @@ impl Dataset {
             .collect();
         (parameters, stats::correlation_matrix(cov.as_ref(), NP))
     }
+}
+
+/// Where a residual's energy lies: in the dwells at rest and near velocity reversals,
+/// each as `(share of Σ r², share of the rows)`. A share of energy well above the share
+/// of rows says the residual concentrates there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RegimeShares {
+    /// Dwells at rest.
+    pub rest: (f64, f64),
+    /// Near velocity reversals, outside the dwells.
+    pub reversal: (f64, f64),
+}
+
+/// What a dwell at rest is: a joint held by friction, where the friction is whatever
+/// holds it (anything up to `fs`), not a function of the measured velocity, so that its
+/// samples say nothing the friction law could fit. A dwell is a run of at least
+/// `duration` seconds over which the joint's filtered velocity stays below `speed`.
+/// A reversal at acceleration `a` crosses that band in `2 speed/|a|`: with the defaults
+/// (0.01 rad/s, 0.1 s) every reversal at `|a| ≥ 0.2` rad/s² stays in the fit, and with it
+/// the samples that inform the Gaussian term; a joint that sticks at a reversal for
+/// longer is held, and leaves it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestDwell {
+    /// Largest filtered `|θ̇|` of a joint at rest (rad/s).
+    pub speed: f64,
+    /// Shortest dwell (s).
+    pub duration: f64,
+}
+
+impl Default for RestDwell {
+    fn default() -> Self {
+        Self {
+            speed: 0.01,
+            duration: 0.1,
+        }
+    }
+}
+
+/// The kept samples `lo..hi` of one joint in dwells at rest, and those near a reversal
+/// outside them (within half a period of the torque filter's `cutoff` (Hz) of a sign
+/// change of the velocity `v`: as far as the parallel filter spreads a friction step), each
+/// in increasing order.
+fn regimes(
+    v: impl Fn(usize) -> f64,
+    lo: usize,
+    hi: usize,
+    dt: f64,
+    settings: &FitSettings,
+    cutoff: f64,
+) -> (Vec<usize>, Vec<usize>) {
+    let mut rest = Vec::new();
+    if let Some(dwell) = settings.rest {
+        let shortest = (dwell.duration / dt).ceil().max(1.0) as usize;
+        let mut run_start = None;
+        for k in lo..=hi {
+            let slow = k < hi && v(k).abs() < dwell.speed;
+            match (slow, run_start) {
+                (true, None) => run_start = Some(k),
+                (false, Some(start)) => {
+                    if k - start >= shortest {
+                        rest.extend(start..k);
+                    }
+                    run_start = None;
+                }
+                _ => {}
+            }
+        }
+    }
+    let half = ((0.5 / cutoff) / dt).round() as usize;
+    let mut near = vec![false; hi - lo];
+    let mut last_sign = 0.0;
+    for k in lo..hi {
+        let s = v(k).signum();
+        if v(k) != 0.0 {
+            if last_sign != 0.0 && s != last_sign {
+                let (a, b) = (k.saturating_sub(half).max(lo), (k + half).min(hi));
+                near[a - lo..b - lo].iter_mut().for_each(|x| *x = true);
+            }
+            last_sign = s;
+        }
+    }
+    let mut at_rest = rest.iter().peekable();
+    let reversal = (lo..hi)
+        .filter(|&k| {
+            let resting = at_rest.next_if(|&&r| r == k).is_some();
+            near[k - lo] && !resting
+        })
+        .collect();
+    (rest, reversal)
 }
 
 /// Measured and predicted filtered torque of one log.

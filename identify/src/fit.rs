@@ -14,7 +14,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use scara_models::{RobotParams, SignFunction};
 
-use crate::dataset::Dataset;
+use crate::checks::{self, CheckSettings};
+use crate::dataset::{Dataset, RestDwell};
 use crate::error::IdentifyError;
 use crate::log::ExperimentLog;
 use crate::params::{nonlinear_parameters, Estimate};
@@ -74,6 +75,13 @@ pub struct FitSettings {
     /// so the motion around `t_k` answers to `(τ_{k−1} + τ_k)/2`, not to `τ_k`; without
     /// this half-sample shift the masses come out biased by several per cent.
     pub zero_order_hold: bool,
+    /// Dwells at rest, whose samples are left out of the fit ([`RestDwell`]); `None`
+    /// fits every sample as if it were moving.
+    pub rest: Option<RestDwell>,
+    /// Check the fit against its own data after it ([`crate::checks`]): flags, widened
+    /// intervals and the model-error checks; `None` reports the fit's own statistics
+    /// only.
+    pub checks: Option<CheckSettings>,
 }
 
 impl Default for FitSettings {
@@ -96,6 +104,8 @@ impl Default for FitSettings {
             huber_k: 1.345,
             refine: None,
             zero_order_hold: true,
+            rest: Some(RestDwell::default()),
+            checks: Some(CheckSettings::default()),
         }
     }
 }
@@ -129,7 +139,7 @@ impl FitSettings {
             if !admitted {
                 return Err(IdentifyError::setting(
                     "starts",
-                    "ωs > 0 and d, c, l ≥ 0 needed",
+                    "ωs > 0, d, c ≥ 0 and 0 ≤ l ≤ 2 needed",
                 ));
             }
         }
@@ -151,6 +161,18 @@ impl FitSettings {
                     "must be positive",
                 ));
             }
+        }
+        if let Some(r) = self.rest {
+            if !(r.speed.is_finite() && r.speed > 0.0 && r.duration.is_finite() && r.duration > 0.0)
+            {
+                return Err(IdentifyError::setting(
+                    "rest dwell",
+                    "speed and duration must be positive",
+                ));
+            }
+        }
+        if let Some(c) = &self.checks {
+            c.validate()?;
         }
         if !(self.huber_k.is_finite() && self.huber_k > 0.0) {
             return Err(IdentifyError::setting(
@@ -206,10 +228,11 @@ pub fn fit_with_progress(
         validation_rms: None,
         swapped_dc,
         gaussian: data.gaussian(),
-        residuals: data.residual_count(),
+        residuals: data.fitted_count(),
         evaluations: evaluations.load(Ordering::Relaxed),
         runs: outcome.runs,
         refinement: None,
+        checks: None,
     }
 }
 
@@ -245,6 +268,32 @@ pub fn identify(
     if let Some(r) = &settings.refine {
         report = refine(logs, robot, &report, r, progress)?;
         report.rms = data.residual_rms(&report.estimate);
+    }
+    if let Some(c) = &settings.checks {
+        progress("checks", 0.0);
+        // The twin and the halves are fitted by the separable fit without checks; its
+        // errors on the twin are the refinement's only where there is none.
+        let inner = FitSettings {
+            checks: None,
+            refine: None,
+            ..settings.clone()
+        };
+        let method = |logs: &[ExperimentLog]| -> Result<FitReport, IdentifyError> {
+            let mut d = Dataset::prepare(logs, robot, &inner)?;
+            Ok(fit(&mut d, &inner))
+        };
+        let found = checks::check(
+            &report,
+            logs,
+            &data,
+            robot,
+            settings,
+            c,
+            &method,
+            settings.refine.is_none(),
+        );
+        checks::apply(&mut report, &found, c);
+        progress("checks", 1.0);
     }
     report.validation_rms = held_out.as_ref().map(|v| v.residual_rms(&report.estimate));
     Ok(Identification {

@@ -20,6 +20,7 @@
 //! ```
 #![forbid(unsafe_code)]
 
+pub mod checks;
 pub mod dataset;
 pub mod error;
 pub mod evaluation;
@@ -39,7 +40,8 @@ pub mod stats;
 mod sweep;
 pub mod synth;
 
-pub use dataset::{Dataset, TorqueComparison};
+pub use checks::{CheckSettings, Checks};
+pub use dataset::{Dataset, RegimeShares, RestDwell, TorqueComparison};
 pub use error::IdentifyError;
 pub use excite::{design, Excitation, ExciteSettings};
 pub use fit::{fit, fit_with_progress, identify, FitSettings, Identification, Progress};

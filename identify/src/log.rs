@@ -395,6 +395,24 @@ impl ExperimentLog {
         self.time.is_empty()
     }
 
+    /// Samples `range` of the log as a log of their own (`name` for messages), its
+    /// reversals counted again with the reversal speed of `options`; the checks fit the
+    /// two halves of a log separately.
+    pub fn slice(&self, range: std::ops::Range<usize>, name: &str, options: &LogOptions) -> Self {
+        let cut = |v: &[f64]| v[range.clone()].to_vec();
+        let q = [cut(&self.q[0]), cut(&self.q[1])];
+        let dt = self.sample_period();
+        Self {
+            file: name.to_owned(),
+            time: cut(&self.time),
+            reversals: [0, 1].map(|i| count_reversals(&q[i], dt, options.reversal_speed)),
+            q,
+            dq: self.dq.as_ref().map(|d| [cut(&d[0]), cut(&d[1])]),
+            tau: [cut(&self.tau[0]), cut(&self.tau[1])],
+            reference: self.reference.as_ref().map(|r| [cut(&r[0]), cut(&r[1])]),
+        }
+    }
+
     /// Write the log in the input format (SI units, default column names). The reference
     /// columns are written where the log has them; velocities are not written.
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> Result<(), csv::Error> {

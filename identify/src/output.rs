@@ -3,6 +3,7 @@
 use scara_models::FittedParams;
 use toml::{Table, Value};
 
+use crate::checks::Checks;
 use crate::error::IdentifyError;
 use crate::params::PARAM_NAMES;
 use crate::report::FitReport;
@@ -16,7 +17,10 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
         "method".into(),
         Value::String(
             "separable least squares on parallel-filtered inverse dynamics; \
-             95 % intervals from the Jacobian at the optimum (batch-means sandwich covariance)"
+             95 % intervals from the Jacobian at the optimum (batch-means sandwich covariance), \
+             widened by the fit's own error on a simulated twin of the logs where the checks \
+             ran ([fit.checks]); a parameter the logs do not determine has determined = false \
+             and a reason"
                 .into(),
         ),
     );
@@ -81,7 +85,25 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
         if let Some(note) = p.spec().note {
             t.insert("note".into(), Value::String(note.into()));
         }
+        if !p.determined {
+            t.insert("determined".into(), Value::Boolean(false));
+            if let Some(r) = &p.reason {
+                t.insert("reason".into(), Value::String(r.clone()));
+            }
+            if let Some(x) = &p.experiment {
+                t.insert("experiment".into(), Value::String(x.clone()));
+            }
+        }
+        if p.statistical_error != p.std_error {
+            t.insert(
+                "statistical_std_error".into(),
+                Value::Float(p.statistical_error),
+            );
+        }
         fit.insert(p.name.into(), Value::Table(t));
+    }
+    if let Some(c) = &report.checks {
+        fit.insert("checks".into(), Value::Table(checks_table(c)));
     }
     let mut corr = Table::new();
     corr.insert(
@@ -116,6 +138,57 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
         fit: Some(fit),
         ..report.estimate.fitted()
     }
+}
+
+/// The `[fit.checks]` table: what the checks of [`crate::checks`] found.
+fn checks_table(c: &Checks) -> Table {
+    let mut t = Table::new();
+    t.insert("model_error".into(), Value::Boolean(c.model_error()));
+    t.insert(
+        "findings".into(),
+        Value::Array(
+            c.findings
+                .iter()
+                .map(|f| Value::String(format!("{}: {}", f.kind.name(), f.message)))
+                .collect(),
+        ),
+    );
+    t.insert("rms_tau".into(), floats(&c.rms));
+    t.insert("noise_floor_tau".into(), floats(&c.noise_floor));
+    if let Some(n) = c.noise.first() {
+        t.insert("torque_sigma".into(), floats(&n.torque_sigma));
+        if let Some(counts) = n.counts() {
+            t.insert("encoder_counts".into(), Value::Integer(counts as i64));
+        }
+    }
+    match &c.twin {
+        Some(Ok(twin)) => {
+            t.insert("twin_rms_tau".into(), floats(&twin.rms));
+        }
+        Some(Err(why)) => {
+            t.insert("twin".into(), Value::String(why.clone()));
+        }
+        None => {}
+    }
+    if let Some(r) = c.residual_ratio() {
+        t.insert("residual_over_twin".into(), floats(&r));
+    }
+    match &c.halves {
+        Some(Ok(h)) => {
+            let z: Vec<f64> = h.z.iter().map(|z| if z.is_finite() { *z } else { 0.0 }).collect();
+            t.insert("halves_z".into(), floats(&z));
+        }
+        Some(Err(why)) => {
+            t.insert("halves".into(), Value::String(why.clone()));
+        }
+        None => {}
+    }
+    t.insert("interval_scale_factor".into(), Value::Float(c.scale_factor));
+    t.insert(
+        "intervals_widened_by_twin".into(),
+        Value::Boolean(c.widened_by_twin),
+    );
+    t
 }
 
 fn floats(v: &[f64]) -> Value {

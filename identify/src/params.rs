@@ -104,7 +104,7 @@ pub enum Slot {
 }
 
 /// The parameter's bound.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Bound {
     /// `x ≥ 0`.
     NonNegative,
@@ -112,6 +112,10 @@ pub enum Bound {
     AtLeast(Parameter),
     /// `x > 0`.
     Positive,
+    /// `0 ≤ x ≤ upper`: a non-negative parameter that the data can drive to absurd values
+    /// along a direction they hardly see (`l` trades against `fc`), with a physical upper
+    /// limit.
+    AtMost(f64),
 }
 
 impl Bound {
@@ -120,9 +124,30 @@ impl Bound {
         match self {
             Bound::NonNegative | Bound::AtLeast(_) => value >= 0.0,
             Bound::Positive => value > 0.0,
+            Bound::AtMost(upper) => (0.0..=upper).contains(&value),
+        }
+    }
+
+    /// The limits the parameter alone must keep, `(lower, upper)` (`AtLeast` adds the
+    /// other parameter, [`linear_constraints`]). The lower limit of `Positive` is the
+    /// open limit 0.
+    pub fn limits(self) -> (f64, f64) {
+        match self {
+            Bound::NonNegative | Bound::AtLeast(_) | Bound::Positive => (0.0, f64::INFINITY),
+            Bound::AtMost(upper) => (0.0, upper),
         }
     }
 }
+
+/// Upper limit of `l`, the share of Coulomb friction in the Gaussian amplitude. Where a
+/// joint approaches rest (`sgn v ≠ sgn a`, `|v| ≪ ωs, v_i`) the friction magnitude of
+/// (16)–(17) tends to `2 fs − fc l` (MODEL.md section 1.1): with `l > 2 fs/fc` friction
+/// would push a decelerating joint on through its reversal instead of opposing the motion,
+/// which no passive bearing or gear does. Since `fs ≥ fc`, `l ≤ 2` keeps friction
+/// opposing the motion there for every admissible `fc, fs`. (The paper's value is 0.18.)
+/// Without an upper limit the fit traded `l → 1e144` against `fc → 1e-146` on gentle
+/// logs, whose product is all the Gaussian amplitude sees.
+pub const L_UPPER: f64 = 2.0;
 
 /// How a search sees a parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -359,7 +384,7 @@ pub const PARAMETERS: [ParameterSpec; NP] = [
         name: "l",
         unit: "",
         slot: nonlinear(3, 0.15, 0.05),
-        bound: Bound::NonNegative,
+        bound: Bound::AtMost(L_UPPER),
         transform: Transform::Identity,
         note: None,
         get: |r| r.friction.l,

@@ -4,6 +4,7 @@
 use nalgebra::DMatrix;
 use scara_models::GaussianForm;
 
+use crate::checks::Checks;
 use crate::params::{Estimate, Parameter, ParameterSpec};
 use crate::refine::Refinement;
 use crate::search::SearchRun;
@@ -47,6 +48,20 @@ pub struct ParameterEstimate {
     pub ci95: (f64, f64),
     /// A bound (`m ≥ 0`, `fc ≥ 0`, `fs ≥ fc`, `fv ≥ 0`) is active: the interval ignores it.
     pub at_bound: bool,
+    /// Whether the log determines the parameter: `false` where a check of
+    /// [`crate::checks`] found that it does not (at a bound, too little excitation, a
+    /// correlation near ±1, model error), and then [`ParameterEstimate::reason`] says why.
+    /// A fit without checks leaves every parameter `true`.
+    pub determined: bool,
+    /// Why the parameter is not determined, in words that name the evidence.
+    pub reason: Option<String>,
+    /// An experiment that would determine it (a `scara excite` command line and what to
+    /// do with it), where one is known.
+    pub experiment: Option<String>,
+    /// The standard error of the fit's own statistics (the sandwich estimate), before any
+    /// widening by the checks; [`ParameterEstimate::std_error`] is this unless a check
+    /// widened it.
+    pub statistical_error: f64,
 }
 
 impl ParameterEstimate {
@@ -61,7 +76,34 @@ impl ParameterEstimate {
             std_error,
             ci95: (value - 1.96 * std_error, value + 1.96 * std_error),
             at_bound,
+            determined: true,
+            reason: None,
+            experiment: None,
+            statistical_error: std_error,
         }
+    }
+
+    /// Mark the parameter as not determined by the log, with the reason and, where one
+    /// is known, the experiment that would determine it. A second flag adds its reason
+    /// to the first.
+    pub fn flag(&mut self, reason: impl Into<String>, experiment: Option<String>) {
+        let reason = reason.into();
+        self.determined = false;
+        self.reason = Some(match self.reason.take() {
+            Some(first) => format!("{first}; {reason}"),
+            None => reason,
+        });
+        if self.experiment.is_none() {
+            self.experiment = experiment;
+        }
+    }
+
+    /// Set the standard error to `std_error` (not below the statistical one) and the
+    /// interval with it.
+    pub fn widen_to(&mut self, std_error: f64) {
+        let se = std_error.max(self.statistical_error);
+        self.std_error = se;
+        self.ci95 = (self.value - 1.96 * se, self.value + 1.96 * se);
     }
 
     /// The parameter's row of the table (unit, bound, note).
@@ -105,11 +147,20 @@ pub struct FitReport {
     /// The output-error refinement, if one was run: then the estimate, parameters and
     /// correlations above are the refinement's, and this holds what it started from.
     pub refinement: Option<Refinement>,
+    /// What the checks of the fit against its own data found ([`crate::checks`]), if
+    /// they ran; the flags and widened intervals they led to are in
+    /// [`FitReport::parameters`].
+    pub checks: Option<Checks>,
 }
 
 impl FitReport {
     /// The estimate of parameter `name`.
     pub fn parameter(&self, name: &str) -> Option<&ParameterEstimate> {
         self.parameters.iter().find(|p| p.name == name)
+    }
+
+    /// The parameters the log does not determine.
+    pub fn undetermined(&self) -> impl Iterator<Item = &ParameterEstimate> {
+        self.parameters.iter().filter(|p| !p.determined)
     }
 }

@@ -3,8 +3,9 @@
 //! convergence, then rounds of robust (Huber) reweighting, each searched again.
 //!
 //! The search variable `u` holds each nonlinear parameter through its transform of the
-//! parameter table (`ln ωs`) and folds the non-negative ones to `|·|`, so that the
-//! search needs no bounds: `ωs > 0`, `d, c, l ≥ 0` hold by construction.
+//! parameter table (`ln ωs`) and folds the non-negative ones to `|·|` (and `l` into
+//! `[0, L_UPPER]`), so that the search needs no bounds: `ωs > 0`, `d, c ≥ 0`,
+//! `0 ≤ l ≤ 2` hold by construction.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -57,10 +58,23 @@ fn decode(u: &[f64]) -> NonlinearParams {
         p[k] = match (spec.transform, spec.bound) {
             (Transform::Log, _) => Transform::Log.inverse(u[k].clamp(LOG_RANGE.0, LOG_RANGE.1)),
             (Transform::Identity, Bound::NonNegative) => u[k].abs(),
+            (Transform::Identity, Bound::AtMost(upper)) => fold(u[k], upper),
             (Transform::Identity, _) => u[k],
         };
     }
     NonlinearParams::from_array(p)
+}
+
+/// `u` folded into `[0, upper]` by reflection at both ends (a triangle wave of period
+/// `2 upper`): continuous, the identity inside, so the search needs no bound.
+fn fold(u: f64, upper: f64) -> f64 {
+    let period = 2.0 * upper;
+    let r = u.abs() % period;
+    if r <= upper {
+        r
+    } else {
+        period - r
+    }
 }
 
 /// The search variable of `p`.

@@ -296,6 +296,61 @@ fn summary(report: &FitReport) -> String {
             "\n  {:4} = {:10.5} ± {:.5} {}",
             p.name, p.value, p.std_error, p.unit
         );
+        if !p.determined {
+            let _ = write!(s, "   NOT DETERMINED");
+        }
+    }
+    s += &checks_summary(report);
+    s
+}
+
+/// The terminal's account of the checks: each undetermined parameter by name with its
+/// reason and experiment, and each finding of model error.
+fn checks_summary(report: &FitReport) -> String {
+    let mut s = String::new();
+    let Some(c) = &report.checks else {
+        return s;
+    };
+    let undetermined: Vec<_> = report.undetermined().collect();
+    if !undetermined.is_empty() {
+        let _ = write!(
+            s,
+            "\nnot determined by the log{} ({} of {}):",
+            if report.residuals > 0 { "s" } else { "" },
+            undetermined.len(),
+            report.parameters.len()
+        );
+        for p in undetermined {
+            let _ = write!(s, "\n  {}: {}", p.name, p.reason.as_deref().unwrap_or("?"));
+            if let Some(x) = &p.experiment {
+                let _ = write!(s, "\n      to determine it: {x}");
+            }
+        }
+    }
+    if c.model_error() {
+        s += "\nMODEL ERROR: the model does not fit these logs as it fits its own simulated twin:";
+        for f in &c.findings {
+            let _ = write!(s, "\n  {}: {}", f.kind.name(), f.message);
+        }
+        if c.scale_factor > 1.0 {
+            let _ = write!(
+                s,
+                "\n  every interval is widened by {:.2} for it",
+                c.scale_factor
+            );
+        }
+    } else {
+        let _ = write!(
+            s,
+            "\nno model error found (residual {} the twin's; halves agree)",
+            match c.residual_ratio() {
+                Some(r) => format!("{:.2} / {:.2} times", r[0], r[1]),
+                None => "not compared with".to_owned(),
+            }
+        );
+    }
+    if let Some(Err(why)) = &c.twin {
+        let _ = write!(s, "\n  (no twin: {why})");
     }
     s
 }
@@ -371,6 +426,13 @@ fn report_markdown(
         if p.relative_error() > 0.1 {
             note.push("poorly determined (> 10 %)");
         }
+        let flagged = p
+            .reason
+            .as_ref()
+            .map(|r| format!("**not determined**: {r}"));
+        if let Some(r) = &flagged {
+            note.push(r);
+        }
         let _ = writeln!(
             s,
             "| {} | {:.5} | {:.5} | [{:.5}, {:.5}] | {} | {} |",
@@ -395,6 +457,7 @@ fn report_markdown(
             v[0], v[1]
         );
     }
+    s += &checks_markdown(report);
     s += "\n## How to read this\n\n";
     s += "- The masses are identifiable because the CAD geometry and inertias (I1, I2, m3, c1, \
           c2, l1, l2, l3) are taken as known; without them only the base parameters a, b, δ \
@@ -475,6 +538,121 @@ fn report_markdown(
     }
     if report.validation_rms.is_some() {
         s += "![validation](validation.png)\n";
+    }
+    s
+}
+
+/// The report's section on the checks: undetermined parameters with their experiments,
+/// model error, the twin, the halves, the noise floor.
+fn checks_markdown(report: &FitReport) -> String {
+    let mut s = String::new();
+    let Some(c) = &report.checks else {
+        return s;
+    };
+    s += "\n## Checks\n\n";
+    let undetermined: Vec<_> = report.undetermined().collect();
+    if undetermined.is_empty() {
+        s += "Every parameter is determined by the logs.\n";
+    } else {
+        s += "Not determined by the logs (their intervals are not to be trusted):\n\n";
+        for p in undetermined {
+            let _ = writeln!(s, "- **{}**: {}", p.name, p.reason.as_deref().unwrap_or("?"));
+            if let Some(x) = &p.experiment {
+                let _ = writeln!(s, "  To determine it: {x}.");
+            }
+        }
+    }
+    if c.model_error() {
+        s += "\n**Model error**: the model does not fit these logs as it fits their simulated twin.\n\n";
+        for f in &c.findings {
+            let _ = writeln!(s, "- {}: {}", f.kind.name(), f.message);
+        }
+        if c.scale_factor > 1.0 {
+            let _ = writeln!(
+                s,
+                "\nEvery interval is widened by {:.2} for it (the residual's ratio to the twin's).",
+                c.scale_factor
+            );
+        }
+    } else {
+        s += "\nNo model error found.\n";
+    }
+    s += "\n| check | joint 1 | joint 2 |\n|---|---|---|\n";
+    let _ = writeln!(
+        s,
+        "| residual RMS (N·m) | {:.5} | {:.5} |",
+        c.rms[0], c.rms[1]
+    );
+    if let Some(Ok(t)) = &c.twin {
+        let _ = writeln!(
+            s,
+            "| residual on the simulated twin (N·m) | {:.5} | {:.5} |",
+            t.rms[0], t.rms[1]
+        );
+    }
+    let _ = writeln!(
+        s,
+        "| floor of the log's noise alone (N·m) | {:.5} | {:.5} |",
+        c.noise_floor[0], c.noise_floor[1]
+    );
+    if let Some(n) = c.noise.first() {
+        let _ = writeln!(
+            s,
+            "| torque noise from the log (N·m) | {:.5} | {:.5} |",
+            n.torque_sigma[0], n.torque_sigma[1]
+        );
+        let step = |x: Option<f64>| x.map_or("none found".to_owned(), |v| format!("{v:.3e}"));
+        let _ = writeln!(
+            s,
+            "| encoder step from the log (rad) | {} | {} |",
+            step(n.encoder_step[0]),
+            step(n.encoder_step[1])
+        );
+    }
+    for (name, i) in [("at rest", 0), ("near reversals", 1)] {
+        let share = |r: &scara_identify::RegimeShares| if i == 0 { r.rest } else { r.reversal };
+        let _ = writeln!(
+            s,
+            "| residual energy {name} / samples there | {:.0} % / {:.0} % | {:.0} % / {:.0} % |",
+            100.0 * share(&c.regimes[0]).0,
+            100.0 * share(&c.regimes[0]).1,
+            100.0 * share(&c.regimes[1]).0,
+            100.0 * share(&c.regimes[1]).1
+        );
+        if let Some(Ok(t)) = &c.twin {
+            let _ = writeln!(
+                s,
+                "| the same on the twin | {:.0} % / {:.0} % | {:.0} % / {:.0} % |",
+                100.0 * share(&t.regimes[0]).0,
+                100.0 * share(&t.regimes[0]).1,
+                100.0 * share(&t.regimes[1]).0,
+                100.0 * share(&t.regimes[1]).1
+            );
+        }
+    }
+    if let Some(Err(why)) = &c.twin {
+        let _ = writeln!(s, "\nNo twin: {why}.");
+    }
+    match &c.halves {
+        Some(Ok(h)) => {
+            s += "\nThe halves of the logs fitted separately (z: their difference over its \
+                  standard error, the method's error on the twin counted for each half):\n\n\
+                  | parameter | first half | second half | z |\n|---|---|---|---|\n";
+            for (k, p) in report.parameters.iter().enumerate() {
+                if let (Some(a), Some(b), Some(z)) = (h.first.get(k), h.second.get(k), h.z.get(k)) {
+                    let _ = writeln!(s, "| {} | {:.5} | {:.5} | {:+.2} |", p.name, a.0, b.0, z);
+                }
+            }
+        }
+        Some(Err(why)) => {
+            let _ = writeln!(s, "\nNo halves: {why}.");
+        }
+        None => {}
+    }
+    if c.widened_by_twin {
+        s += "\nEach interval is widened by the fit's own error on the twin, added in \
+              quadrature to its standard error (the twin was written with the fitted values, so \
+              the fit's error there is known).\n";
     }
     s
 }

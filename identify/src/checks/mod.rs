@@ -1,0 +1,656 @@
+//! Checks of a fit against its own data (issue 8, items 3 and 4): which parameters the log
+//! determines, how large the method's own error is on a log like this one, and whether
+//! the model fits the log at all. They take a fit's report, the logs and a way to fit
+//! again, so they apply to any method's [`FitReport`] (the separable fit's, the
+//! refinement's), not to one search.
+//!
+//! 1. **A simulated twin** of each log ([`twin`]): the logged motion and record, written
+//!    by the plant with the fitted parameters, with the log's own torque noise and
+//!    encoder resolution ([`noise`]), and fitted by the same method. Where the fit of the
+//!    twin misses the parameters the twin was written with, the method errs on such a
+//!    log even when its model is right; each interval is widened by that error
+//!    ([`flags::widened`]). The twin's residual is the floor that the method's own
+//!    inverse-dynamics error sets (beside the floor that the log's noise alone sets),
+//!    and its shares of the residual at rest and near reversals are the reference for
+//!    the log's.
+//! 2. **The halves** of the log (the first and the second half of every log), fitted
+//!    separately: a z-score per parameter ([`flags::halves_z`]).
+//! 3. **The residual** of the log against the twin's, per joint, and its concentration at
+//!    rest and near reversals against the twin's ([`crate::dataset::RegimeShares`]).
+//! 4. **The flag rules** ([`flags`]) on each parameter: at a bound, too little excitation,
+//!    a correlation near ±1, the method's error on the twin, disagreeing halves.
+//!
+//! Findings of model error (3, and 2 where any parameter disagrees) are stated in the
+//! report; a residual above the twin's by a factor `S` beyond the threshold widens every
+//! interval by `S` as well (the Particle Data Group's scale factor for inconsistent
+//! data), since the model then leaves out something the intervals cannot know of.
+
+pub mod flags;
+pub mod noise;
+pub mod twin;
+
+use scara_models::{InertiaConstants, RobotParams};
+
+use crate::dataset::{Dataset, RegimeShares};
+use crate::error::IdentifyError;
+use crate::filter::{derivative, LowPass};
+use crate::fit::FitSettings;
+use crate::log::{ExperimentLog, LogOptions};
+use crate::params::{linear_constraints, linear_slot, Bound, Estimate, Parameter, Slot};
+use crate::report::{FitReport, ParameterEstimate};
+
+pub use flags::{FlagKind, Thresholds};
+pub use noise::LogNoise;
+
+/// Which checks run, and their thresholds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckSettings {
+    /// Simulate and fit a twin of the logs (one more simulation and fit).
+    pub twin: bool,
+    /// Fit the logs' halves separately (two more fits of half the length).
+    pub halves: bool,
+    /// The rules' thresholds.
+    pub thresholds: Thresholds,
+    /// Seed of the twin's torque noise.
+    pub seed: u64,
+}
+
+impl Default for CheckSettings {
+    fn default() -> Self {
+        Self {
+            twin: true,
+            halves: true,
+            thresholds: Thresholds::default(),
+            seed: 1,
+        }
+    }
+}
+
+impl CheckSettings {
+    pub(crate) fn validate(&self) -> Result<(), IdentifyError> {
+        let t = &self.thresholds;
+        let all = [
+            t.relative_error,
+            t.bound,
+            t.correlation,
+            t.halves_z,
+            t.residual_ratio,
+            t.concentration_ratio,
+        ];
+        if !all.iter().all(|x| x.is_finite() && *x > 0.0) || t.correlation > 1.0 {
+            return Err(IdentifyError::setting(
+                "check thresholds",
+                "must be positive (the correlation at most 1)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What the twin showed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TwinCheck {
+    /// The fit of the twin.
+    pub estimate: Estimate,
+    /// Its status.
+    pub status: String,
+    /// The twin's fit less the values it was written with, per parameter of the report
+    /// (report order): the method's own error on this log.
+    pub error: Vec<f64>,
+    /// Filtered-torque residual RMS per joint of the twin's fit on the twin (N·m).
+    pub rms: [f64; 2],
+    /// Where the twin's residual lies.
+    pub regimes: [RegimeShares; 2],
+}
+
+/// What the halves showed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HalvesCheck {
+    /// Value and standard error per parameter (report order) from the first halves.
+    pub first: Vec<(f64, f64)>,
+    /// The same from the second halves.
+    pub second: Vec<(f64, f64)>,
+    /// z-score per parameter ([`flags::halves_z`]).
+    pub z: Vec<f64>,
+}
+
+/// Which check a finding of model error comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CheckKind {
+    /// The residual against the twin's.
+    Residual,
+    /// The residual's concentration at rest or near reversals against the twin's.
+    Concentration,
+    /// The halves' estimates.
+    Halves,
+}
+
+impl CheckKind {
+    /// Short name.
+    pub fn name(self) -> &'static str {
+        match self {
+            CheckKind::Residual => "residual",
+            CheckKind::Concentration => "concentration",
+            CheckKind::Halves => "halves",
+        }
+    }
+}
+
+/// A finding of model error.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Finding {
+    /// The check.
+    pub kind: CheckKind,
+    /// What it found, with the figures.
+    pub message: String,
+}
+
+/// How much the logs excite the arm: RMS of the low-passed velocity and acceleration per
+/// joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LogExcitation {
+    /// RMS velocity per joint (rad/s).
+    pub velocity: [f64; 2],
+    /// RMS acceleration per joint (rad/s²).
+    pub acceleration: [f64; 2],
+    /// Length of all logs together (s).
+    pub duration: f64,
+}
+
+/// Everything the checks found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checks {
+    /// Measurement noise of each log, from the log.
+    pub noise: Vec<LogNoise>,
+    /// Residual RMS per joint that the logs' noise alone leaves after the preprocessing
+    /// ([`noise::noise_floor`], the largest over the logs) (N·m).
+    pub noise_floor: [f64; 2],
+    /// The fit's filtered-torque residual RMS per joint on the logs (N·m).
+    pub rms: [f64; 2],
+    /// Where the fit's residual lies.
+    pub regimes: [RegimeShares; 2],
+    /// How much the logs excite the arm.
+    pub excitation: LogExcitation,
+    /// The twin, if it ran: what it showed, or why it could not run.
+    pub twin: Option<Result<TwinCheck, String>>,
+    /// The halves, if they ran: what they showed, or why they could not.
+    pub halves: Option<Result<HalvesCheck, String>>,
+    /// The factor every interval was widened by for model error (1 without).
+    pub scale_factor: f64,
+    /// Whether the intervals were widened by the twin's errors (only when the twin was
+    /// fitted by the method of the report).
+    pub widened_by_twin: bool,
+    /// Findings of model error.
+    pub findings: Vec<Finding>,
+}
+
+impl Checks {
+    /// Whether any check found model error.
+    pub fn model_error(&self) -> bool {
+        !self.findings.is_empty()
+    }
+
+    /// Residual RMS over the twin's per joint, where the twin ran.
+    pub fn residual_ratio(&self) -> Option<[f64; 2]> {
+        match &self.twin {
+            Some(Ok(t)) => Some([0, 1].map(|i| self.rms[i] / t.rms[i].max(f64::MIN_POSITIVE))),
+            _ => None,
+        }
+    }
+}
+
+/// A method that fits logs: what the checks fit the twin and the halves with.
+pub type Method<'a> = &'a dyn Fn(&[ExperimentLog]) -> Result<FitReport, IdentifyError>;
+
+fn excitation(logs: &[ExperimentLog], cutoff: f64) -> LogExcitation {
+    let mut sums = [[0.0; 2]; 2];
+    let mut count = 0usize;
+    let mut duration = 0.0;
+    for log in logs {
+        let dt = log.sample_period();
+        duration += dt * (log.len() - 1) as f64;
+        let Ok(filter) = LowPass::butterworth(4, cutoff, 1.0 / dt) else {
+            continue;
+        };
+        let edge = filter.edge_samples().min(log.len() / 4);
+        for i in 0..2 {
+            let q = filter.filtfilt(&log.q[i]);
+            let v = derivative(&q, dt);
+            let a = derivative(&v, dt);
+            for k in edge..log.len() - edge {
+                sums[i][0] += v[k] * v[k];
+                sums[i][1] += a[k] * a[k];
+            }
+        }
+        count += log.len() - 2 * edge;
+    }
+    let rms = |s: f64| (s / count.max(1) as f64).sqrt();
+    LogExcitation {
+        velocity: [rms(sums[0][0]), rms(sums[1][0])],
+        acceleration: [rms(sums[0][1]), rms(sums[1][1])],
+        duration,
+    }
+}
+
+/// The diagonal inertias `M11` (at the logs' mean `cos θ2`) and `M22` of the fitted arm
+/// (kg·m²): what turns an acceleration error into a torque error.
+fn inertias(logs: &[ExperimentLog], fitted: &RobotParams) -> [f64; 2] {
+    let k = InertiaConstants::new(fitted, fitted.m1, fitted.m2, fitted.m4);
+    let (sum, n) = logs.iter().fold((0.0, 0usize), |(s, n), l| {
+        (s + l.q[1].iter().map(|q| q.cos()).sum::<f64>(), n + l.len())
+    });
+    let cos = sum / n.max(1) as f64;
+    [k.a + 2.0 * k.b * cos, k.delta]
+}
+
+/// The robot the report's estimate describes: `robot`'s geometry and CAD inertias with
+/// the fitted values and the fitted Gaussian form.
+fn fitted_robot(report: &FitReport, robot: &RobotParams) -> RobotParams {
+    let mut r = report.estimate.apply(robot);
+    r.friction.gaussian = report.gaussian;
+    r
+}
+
+/// Run the checks of `settings` on the fit `report` of `logs` (`data` the logs as the
+/// separable fit prepares them, whose residuals the checks compare; `fit_settings` its
+/// preprocessing), fitting the twin and the halves with `method`. `same_method`: whether
+/// `method` is the method that produced `report`, so that the twin's errors are its
+/// own and may widen its intervals.
+pub fn check(
+    report: &FitReport,
+    logs: &[ExperimentLog],
+    data: &Dataset,
+    robot: &RobotParams,
+    fit_settings: &FitSettings,
+    settings: &CheckSettings,
+    method: Method,
+    same_method: bool,
+) -> Checks {
+    let t = &settings.thresholds;
+    let fitted = fitted_robot(report, robot);
+    let noise: Vec<LogNoise> = logs.iter().map(LogNoise::of).collect();
+    let inertia = inertias(logs, &fitted);
+    let mut noise_floor = [0.0_f64; 2];
+    for (log, n) in logs.iter().zip(&noise) {
+        if let Ok(f) = noise::noise_floor(n, 1.0 / log.sample_period(), inertia, fit_settings) {
+            noise_floor = [0, 1].map(|i| noise_floor[i].max(f[i]));
+        }
+    }
+    let rms = data.residual_rms(&report.estimate);
+    let regimes = data.regime_shares(&report.estimate);
+    let values: Vec<f64> = report.parameters.iter().map(|p| p.value).collect();
+
+    let twin = settings.twin.then(|| -> Result<TwinCheck, String> {
+        let twins = logs
+            .iter()
+            .zip(&noise)
+            .enumerate()
+            .map(|(k, (log, n))| {
+                twin::twin_log(
+                    log,
+                    &fitted,
+                    n,
+                    fit_settings.position_cutoff,
+                    settings.seed.wrapping_add(k as u64),
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| format!("the twin could not be simulated: {e}"))?;
+        let fit = method(&twins).map_err(|e| format!("the twin could not be fitted: {e}"))?;
+        let twin_data = Dataset::prepare(&twins, robot, fit_settings)
+            .map_err(|e| format!("the twin could not be prepared: {e}"))?;
+        Ok(TwinCheck {
+            error: fit
+                .parameters
+                .iter()
+                .zip(&values)
+                .map(|(p, v)| p.value - v)
+                .collect(),
+            rms: twin_data.residual_rms(&fit.estimate),
+            regimes: twin_data.regime_shares(&fit.estimate),
+            status: fit.status.name(),
+            estimate: fit.estimate,
+        })
+    });
+    let method_error = |k: usize| -> f64 {
+        match &twin {
+            Some(Ok(t)) => t.error.get(k).copied().unwrap_or(0.0),
+            _ => 0.0,
+        }
+    };
+
+    let halves = settings.halves.then(|| -> Result<HalvesCheck, String> {
+        let options = LogOptions::default();
+        let split = |first: bool| -> Vec<ExperimentLog> {
+            logs.iter()
+                .map(|l| {
+                    let mid = l.len() / 2;
+                    let (range, which) = if first {
+                        (0..mid, "first")
+                    } else {
+                        (mid..l.len(), "second")
+                    };
+                    l.slice(range, &format!("{} ({which} half)", l.file), &options)
+                })
+                .collect()
+        };
+        let fit = |first: bool| -> Result<Vec<(f64, f64)>, String> {
+            let r = method(&split(first)).map_err(|e| format!("a half could not be fitted: {e}"))?;
+            Ok(r.parameters.iter().map(|p| (p.value, p.std_error)).collect())
+        };
+        let (first, second) = (fit(true)?, fit(false)?);
+        let z = first
+            .iter()
+            .zip(&second)
+            .enumerate()
+            .map(|(k, (a, b))| flags::halves_z(a.0, a.1, b.0, b.1, method_error(k)))
+            .collect();
+        Ok(HalvesCheck { first, second, z })
+    });
+
+    let mut checks = Checks {
+        noise,
+        noise_floor,
+        rms,
+        regimes,
+        excitation: excitation(logs, fit_settings.position_cutoff),
+        twin,
+        halves,
+        scale_factor: 1.0,
+        widened_by_twin: false,
+        findings: Vec::new(),
+    };
+    if let Some(ratio) = checks.residual_ratio() {
+        let Some(Ok(tw)) = &checks.twin else {
+            unreachable!("a ratio needs a twin")
+        };
+        for i in 0..2 {
+            if ratio[i] > t.residual_ratio {
+                checks.findings.push(Finding {
+                    kind: CheckKind::Residual,
+                    message: format!(
+                        "joint {}: residual {:.4} N·m is {:.1} times what the fit leaves on \
+                         the log's simulated twin ({:.4} N·m; the log's noise alone leaves \
+                         {:.4} N·m)",
+                        i + 1,
+                        checks.rms[i],
+                        ratio[i],
+                        tw.rms[i],
+                        checks.noise_floor[i]
+                    ),
+                });
+                checks.scale_factor = checks.scale_factor.max(ratio[i]);
+            }
+        }
+        for i in 0..2 {
+            let (real, twin) = (&checks.regimes[i], &tw.regimes[i]);
+            for (name, r, w) in [
+                ("at rest", real.rest, twin.rest),
+                ("near velocity reversals", real.reversal, twin.reversal),
+            ] {
+                let concentrated = r.0 > r.1;
+                if concentrated && r.0 > t.concentration_ratio * w.0 {
+                    checks.findings.push(Finding {
+                        kind: CheckKind::Concentration,
+                        message: format!(
+                            "joint {}: {:.0} % of the residual energy lies {name}, on {:.0} % \
+                             of the samples; on the twin {:.0} %",
+                            i + 1,
+                            100.0 * r.0,
+                            100.0 * r.1,
+                            100.0 * w.0
+                        ),
+                    });
+                }
+            }
+        }
+    }
+    if let Some(Ok(h)) = &checks.halves {
+        let apart: Vec<String> = h
+            .z
+            .iter()
+            .zip(&report.parameters)
+            .filter(|(z, _)| z.abs() > t.halves_z)
+            .map(|(z, p)| format!("{} (z = {z:+.1})", p.name))
+            .collect();
+        if !apart.is_empty() {
+            checks.findings.push(Finding {
+                kind: CheckKind::Halves,
+                message: format!(
+                    "the halves of the log disagree beyond their errors on {}",
+                    apart.join(", ")
+                ),
+            });
+        }
+    }
+    checks.widened_by_twin = same_method && matches!(checks.twin, Some(Ok(_)));
+    checks
+}
+
+/// The slack of the bound of parameter `k` of `report` and its standard error (from the
+/// statistical standard errors and the correlations), with the bound in words.
+fn bound_slack(report: &FitReport, k: usize) -> Option<(f64, f64, String)> {
+    let p = &report.parameters[k];
+    let se = |j: usize| report.parameters[j].statistical_error;
+    if let Some(slot) = linear_slot(p.parameter) {
+        // The linear part's constraints on this parameter as the upper side: `x ≥ 0` or
+        // `x ≥ other`.
+        let constraint = linear_constraints()
+            .into_iter()
+            .filter(|c| c.upper == slot)
+            .last()?;
+        return match constraint.lower {
+            None => Some((p.value, se(k), format!("{} ≥ 0", p.name))),
+            Some(lower) => {
+                let other = Parameter::ALL
+                    .iter()
+                    .position(|q| linear_slot(*q) == Some(lower))?;
+                let o = &report.parameters[other];
+                let rho = report.correlation[(k, other)];
+                let rho = if rho.is_finite() { rho } else { 0.0 };
+                let var = se(k).powi(2) + se(other).powi(2) - 2.0 * rho * se(k) * se(other);
+                Some((
+                    p.value - o.value,
+                    var.max(0.0).sqrt(),
+                    format!("{} ≥ {}", p.name, o.name),
+                ))
+            }
+        };
+    }
+    if !matches!(p.spec().slot, Slot::Nonlinear { .. }) {
+        return None;
+    }
+    let (lo, hi) = p.spec().bound.limits();
+    let (slack, words) = if p.value - lo <= hi - p.value {
+        (p.value - lo, format!("{} ≥ {lo}", p.name))
+    } else {
+        (hi - p.value, format!("{} ≤ {hi}", p.name))
+    };
+    let words = if matches!(p.spec().bound, Bound::Positive) {
+        format!("{} > 0", p.name)
+    } else {
+        words
+    };
+    Some((slack, se(k), words))
+}
+
+/// An experiment that would determine parameter `p`, flagged for `kind`, given how much
+/// the logs excite the arm.
+pub fn suggested_experiment(p: &ParameterEstimate, kind: FlagKind, e: &LogExcitation) -> Option<String> {
+    use Parameter::*;
+    let accel = format!(
+        "this log's RMS accelerations are {:.2} and {:.2} rad/s²",
+        e.acceleration[0], e.acceleration[1]
+    );
+    Some(match (p.parameter, kind) {
+        (_, FlagKind::ModelError | FlagKind::MethodError) => format!(
+            "fit a log of another experiment alone (`scara excite --out other.csv --seed 2`, \
+             run and logged) and compare: {} moves with the experiment where the model is wrong",
+            p.name
+        ),
+        (M1, _) => "m1 enters only through a (sensitivity c1² = 0.017 m²): no experiment \
+                    determines it well; take it from CAD"
+            .to_owned(),
+        (M2 | M4, _) => format!(
+            "a faster excitation, `scara excite --out fast.csv --base-freq 0.2 --velocity-limit \
+             1.5,2.0` ({accel}), run and logged, fitted together with this log"
+        ),
+        (Fv1 | Fv2, _) => format!(
+            "a wider range of velocities, `scara excite --out wide.csv --velocity-limit 2.0,2.5` \
+             (this log's RMS velocities are {:.2} and {:.2} rad/s)",
+            e.velocity[0], e.velocity[1]
+        ),
+        (Fc1 | Fc2 | Fs1 | Fs2 | Ws | D | C | L, _) => format!(
+            "more reversals at different accelerations, `scara excite --out reversals.csv \
+             --duration 60 --harmonics 7` ({accel}; the Gaussian term and the Stribeck hump \
+             are seen only at reversals), fitted together with this log"
+        ),
+    })
+}
+
+/// Apply the checks to the report: widen the intervals (by the twin's errors where
+/// `checks.widened_by_twin`, by the scale factor), then flag each parameter the rules
+/// find undetermined, with its reason and an experiment. Every bound of the parameter
+/// table is tested, and `at_bound` set accordingly.
+pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) {
+    let t = &settings.thresholds;
+    let names: Vec<&'static str> = report.parameters.iter().map(|p| p.name).collect();
+    let twin_error: Option<&Vec<f64>> = match &checks.twin {
+        Some(Ok(tw)) if checks.widened_by_twin => Some(&tw.error),
+        _ => None,
+    };
+    let bounds: Vec<Option<(f64, f64, String)>> = (0..report.parameters.len())
+        .map(|k| bound_slack(report, k))
+        .collect();
+    let correlation = report.correlation.clone();
+    let halves = match &checks.halves {
+        Some(Ok(h)) => Some(h),
+        _ => None,
+    };
+    for (k, p) in report.parameters.iter_mut().enumerate() {
+        let se = p.statistical_error;
+        let mut total = se;
+        if let Some(e) = twin_error.and_then(|e| e.get(k)) {
+            total = flags::widened(se, *e);
+        }
+        total *= checks.scale_factor;
+        p.widen_to(total);
+        let unit = if p.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", p.unit)
+        };
+        let mut reasons: Vec<(FlagKind, String)> = Vec::new();
+        if let Some((slack, slack_se, words)) = &bounds[k] {
+            let on = flags::at_bound(*slack, *slack_se, p.value.abs().max(1.0), t.bound);
+            p.at_bound = on;
+            if on {
+                reasons.push((
+                    FlagKind::AtBound,
+                    format!(
+                        "at a bound: {} = {:.3e}{unit} sits on {words} (within {:.2} of a \
+                         standard error); its interval ignores the bound",
+                        p.name,
+                        p.value,
+                        if slack_se.is_finite() && *slack_se > 0.0 {
+                            slack / slack_se
+                        } else {
+                            0.0
+                        }
+                    ),
+                ));
+            }
+        }
+        if flags::too_uncertain(p.value, se, t.relative_error) {
+            let accel = if matches!(p.parameter, Parameter::M1 | Parameter::M2 | Parameter::M4) {
+                format!(
+                    " (the log's RMS accelerations are {:.2} and {:.2} rad/s²)",
+                    checks.excitation.acceleration[0], checks.excitation.acceleration[1]
+                )
+            } else {
+                String::new()
+            };
+            reasons.push((
+                FlagKind::Excitation,
+                format!(
+                    "too little excitation: standard error {} of the value{accel}",
+                    percent(flags::relative_error(p.value, se))
+                ),
+            ));
+        }
+        // Between two linear parameters the covariance is exact whatever their
+        // correlation (the linear part is solved exactly); only where a nonlinear
+        // parameter takes part does the interval rest on a linearisation, which fails
+        // along the long axis of a thin confidence ellipse.
+        let nonlinear = |j: usize| matches!(slot_of(&names, j), Some(Slot::Nonlinear { .. }));
+        let row: Vec<f64> = (0..correlation.ncols())
+            .map(|j| {
+                if nonlinear(k) || nonlinear(j) {
+                    correlation[(k, j)]
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect();
+        if let Some((j, rho)) = flags::strongest_correlation(&row, k, t.correlation) {
+            reasons.push((
+                FlagKind::Correlation,
+                format!(
+                    "correlated: ρ = {rho:+.3} with {}; the log determines their combination, \
+                     not each",
+                    names[j]
+                ),
+            ));
+        }
+        if let Some(e) = twin_error.and_then(|e| e.get(k)) {
+            if !reasons.iter().any(|(kind, _)| *kind == FlagKind::Excitation)
+                && flags::too_uncertain(p.value, p.std_error, t.relative_error)
+            {
+                reasons.push((
+                    FlagKind::MethodError,
+                    format!(
+                        "method error: on a simulated twin of this log the fit misses {} by \
+                         {} of its value",
+                        p.name,
+                        percent(flags::relative_error(p.value, *e))
+                    ),
+                ));
+            }
+        }
+        if let Some(h) = halves {
+            if let Some(z) = h.z.get(k).filter(|z| z.abs() > t.halves_z) {
+                reasons.push((
+                    FlagKind::ModelError,
+                    format!(
+                        "model error: the log's halves give {:.4} and {:.4}{unit}, {:.1} \
+                         standard errors apart",
+                        h.first[k].0,
+                        h.second[k].0,
+                        z.abs()
+                    ),
+                ));
+            }
+        }
+        for (kind, reason) in reasons {
+            let experiment = suggested_experiment(p, kind, &checks.excitation);
+            p.flag(reason, experiment);
+        }
+    }
+    report.checks = Some(checks.clone());
+}
+
+/// The slot of the parameter called `names[j]`.
+fn slot_of(names: &[&'static str], j: usize) -> Option<Slot> {
+    names
+        .get(j)
+        .and_then(|n| Parameter::named(n))
+        .map(|p| p.spec().slot)
+}
+
+fn percent(x: f64) -> String {
+    if x.is_finite() {
+        format!("{:.0} %", 100.0 * x)
+    } else {
+        "∞".to_owned()
+    }
+}
