@@ -612,6 +612,35 @@ fn identify_refuses_a_bad_log_and_writes_nothing() {
     ]);
     assert_one_line_error(&o, "line 50");
 
+    // A log whose torques are all zero: the fit runs, but to values the model refuses
+    // (masses at zero): a non-zero exit that says so, and no file.
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let (t1, t2) = (
+        header.iter().position(|h| *h == "tau1").unwrap(),
+        header.iter().position(|h| *h == "tau2").unwrap(),
+    );
+    let zeroed: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(k, l)| {
+            if k == 0 {
+                return l.to_owned();
+            }
+            let mut c: Vec<&str> = l.split(',').collect();
+            (c[t1], c[t2]) = ("0", "0");
+            c.join(",")
+        })
+        .collect();
+    let bad = dir.join("zero.csv");
+    fs::write(&bad, zeroed.join("\n") + "\n").unwrap();
+    let o = scara(&[
+        "identify",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "nothing written");
+
     assert!(!out.exists(), "no fitted file after a refused log");
     let leftovers: Vec<_> = fs::read_dir(&dir)
         .unwrap()

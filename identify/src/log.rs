@@ -210,6 +210,17 @@ impl ExperimentLog {
             .headers()
             .map_err(|e| IdentifyError::data(origin, 1, None, one_line(&e.to_string())))?
             .clone();
+        // A repeated name would leave open which column is meant.
+        for (k, name) in headers.iter().enumerate() {
+            if headers.iter().take(k).any(|h| h == name) {
+                return Err(IdentifyError::data(
+                    origin,
+                    1,
+                    Some(name),
+                    "the column name appears twice",
+                ));
+            }
+        }
         let find = |name: &str| headers.iter().position(|h| h == name);
         let required = |name: &str| {
             find(name).ok_or_else(|| IdentifyError::data(origin, 1, Some(name), "missing column"))
@@ -241,21 +252,38 @@ impl ExperimentLog {
         let dq_cols = optional_pair(&cols.dq)?;
         let ref_cols = optional_pair(&cols.reference)?.filter(|_| options.reference);
 
-        // Every column read, with its name for messages and whether it is an angle.
-        let mut wanted: Vec<(usize, &str, bool)> = vec![
-            (time_col, cols.time.as_str(), false),
-            (q_cols[0], cols.q[0].as_str(), true),
-            (q_cols[1], cols.q[1].as_str(), true),
-            (effort_cols[0], effort_names[0].as_str(), false),
-            (effort_cols[1], effort_names[1].as_str(), false),
+        // Every column read, with its name for messages, whether it is an angle, and the
+        // range of the signal it holds (the model crate's signal ranges; currents are
+        // checked as torques once scaled, below).
+        use scara_models::ranges::{Range, ANGLE, TIME, TORQUE, VELOCITY};
+        let effort_range = match options.currents {
+            Some(_) => Range::new("current", -1e6, 1e6, scara_models::Unit::One),
+            None => TORQUE,
+        };
+        let mut wanted: Vec<(usize, &str, bool, Range)> = vec![
+            (time_col, cols.time.as_str(), false, TIME),
+            (q_cols[0], cols.q[0].as_str(), true, ANGLE),
+            (q_cols[1], cols.q[1].as_str(), true, ANGLE),
+            (
+                effort_cols[0],
+                effort_names[0].as_str(),
+                false,
+                effort_range,
+            ),
+            (
+                effort_cols[1],
+                effort_names[1].as_str(),
+                false,
+                effort_range,
+            ),
         ];
         if let Some(c) = dq_cols {
-            wanted.push((c[0], cols.dq[0].as_str(), true));
-            wanted.push((c[1], cols.dq[1].as_str(), true));
+            wanted.push((c[0], cols.dq[0].as_str(), true, VELOCITY));
+            wanted.push((c[1], cols.dq[1].as_str(), true, VELOCITY));
         }
         if let Some(c) = ref_cols {
-            wanted.push((c[0], cols.reference[0].as_str(), true));
-            wanted.push((c[1], cols.reference[1].as_str(), true));
+            wanted.push((c[0], cols.reference[0].as_str(), true, ANGLE));
+            wanted.push((c[1], cols.reference[1].as_str(), true, ANGLE));
         }
         let angle_scale = if options.degrees {
             std::f64::consts::PI / 180.0
@@ -276,7 +304,7 @@ impl ExperimentLog {
             let line = record
                 .position()
                 .map_or(lines.rows + 2, |p| p.line() as usize);
-            for (k, &(col, name, angle)) in wanted.iter().enumerate() {
+            for (k, &(col, name, angle, range)) in wanted.iter().enumerate() {
                 let cell = record.get(col).unwrap_or("");
                 let value: f64 = cell.parse().map_err(|_| {
                     IdentifyError::data(origin, line, Some(name), format!("not a number: {cell:?}"))
@@ -289,7 +317,22 @@ impl ExperimentLog {
                         format!("not a finite number: {cell}"),
                     ));
                 }
-                data[k].push(if angle { value * angle_scale } else { value });
+                let value = if angle { value * angle_scale } else { value };
+                if !range.contains(value) {
+                    return Err(IdentifyError::data(
+                        origin,
+                        line,
+                        Some(name),
+                        format!(
+                            "{} is outside the range of a {} [{}, {}]",
+                            scara_models::short(value),
+                            range.name,
+                            scara_models::short(range.min),
+                            scara_models::short(range.max)
+                        ),
+                    ));
+                }
+                data[k].push(value);
             }
             lines.push(line);
         }
@@ -544,6 +587,23 @@ mod tests {
             error_of(&text),
             "log.csv, line 11, column q2: not a number: \"abc\""
         );
+    }
+
+    #[test]
+    fn a_repeated_column_and_a_cell_beyond_the_signal_range_are_refused() {
+        let text = good_log(600).replace("time,q1,q2,tau1,tau2", "time,q1,q2,tau1,tau1");
+        assert_eq!(
+            error_of(&text),
+            "log.csv, line 1, column tau1: the column name appears twice"
+        );
+        let text = with_line(&good_log(600), 9, "0.007,0.1,0.2,1e308,0.3");
+        let e = error_of(&text);
+        assert!(
+            e.starts_with("log.csv, line 9, column tau1: 1e308 is outside the range of a torque"),
+            "{e}"
+        );
+        let text = with_line(&good_log(600), 9, "0.007,1e308,0.2,0.1,0.3");
+        assert!(error_of(&text).contains("column q1"));
     }
 
     #[test]

@@ -38,7 +38,7 @@ pub fn run(args: &FmuArgs) -> Result<()> {
         .context("the scara executable has no parent directory")?;
     let packaged = scara_fmu::package::build_fmus(&args.out, &robot, lib_dir)?;
     for path in packaged.fmus.iter().chain([&packaged.ssp]) {
-        println!("{}", path.display());
+        say!("{}", path.display());
     }
     Ok(())
 }

@@ -270,10 +270,10 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         outputs.stage_bytes(&dir.join("report.md"), md.as_bytes())?;
     }
     outputs.commit()?;
-    println!("{}", summary(&report));
-    println!("wrote {}", args.out.display());
+    say!("{}", summary(&report));
+    say!("wrote {}", args.out.display());
     if let Some(dir) = &args.report {
-        println!("wrote {}", dir.join("report.md").display());
+        say!("wrote {}", dir.join("report.md").display());
     }
     Ok(())
 }
@@ -516,7 +516,7 @@ pub fn run_synth(args: &SynthArgs) -> Result<()> {
     let truth_text = toml::to_string(&settings.truth)?;
     outputs.stage_bytes(&args.out.join("truth.toml"), truth_text.as_bytes())?;
     outputs.commit()?;
-    println!(
+    say!(
         "wrote {}/train.csv, validate.csv ({} s each, PID, {} counts/rev, σ = {} N·m) and truth.toml",
         args.out.display(),
         args.duration,
@@ -550,7 +550,7 @@ pub fn run_excite(args: &ExciteArgs) -> Result<()> {
     let mut buf = Vec::new();
     scara_identify::excite::write_csv(&excitation.series, args.duration, args.rate, &mut buf)?;
     write_bytes(&args.out, &buf)?;
-    println!(
+    say!(
         "wrote {}: condition number {:.1}, peak |q| {:.3} / {:.3} rad, peak |dq| {:.3} / {:.3} rad/s",
         args.out.display(),
         excitation.condition_number,

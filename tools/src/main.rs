@@ -1,5 +1,13 @@
 //! `scara`: simulate the SCARA arm under the paper's controllers and reproduce its study.
 
+/// `println!` for the program's output, except that a closed pipe (`scara … | head`) ends
+/// the program quietly instead of with a panic.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::say_line(format_args!($($arg)*))
+    };
+}
+
 mod demo;
 mod fmu_cmd;
 mod identify_cmd;
@@ -91,6 +99,17 @@ fn usage_error(e: clap::Error) -> ExitCode {
     let line = kept.join(" ");
     eprintln!("{}", line);
     ExitCode::from(2)
+}
+
+/// Write one line to standard output; exit with success when the reader has gone.
+pub(crate) fn say_line(args: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{args}") {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+    }
 }
 
 fn one_line(s: &str) -> String {

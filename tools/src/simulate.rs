@@ -184,21 +184,22 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
 
 fn print_summary(s: &Scenario, m: &RunSummary) {
     let w = m.tracking.window;
-    println!(
+    say!(
         "{} on {} s, control period {} s, substep {} s",
         s.law.kind().label(),
         s.duration,
         s.steps.control_period,
         s.steps.substep
     );
-    println!(
+    say!(
         "metrics over the last half, t in [{}, {}] s (degrees):",
-        w.start, w.end
+        w.start,
+        w.end
     );
-    println!("  joint   RMSE        MAXE        band (min .. max)");
+    say!("  joint   RMSE        MAXE        band (min .. max)");
     for i in 0..2 {
         let (lo, hi) = m.tracking.band_deg[i];
-        println!(
+        say!(
             "  {}       {:<11.5} {:<11.5} {:.5} .. {:.5}",
             i + 1,
             m.tracking.rmse_deg[i],
@@ -210,7 +211,7 @@ fn print_summary(s: &Scenario, m: &RunSummary) {
     if let (Some(rise), Some(settle)) = (m.rise_time, m.settling_time) {
         let show = |v: Option<f64>| v.map_or("not reached".to_owned(), |t| format!("{t:.3} s"));
         for i in 0..2 {
-            println!(
+            say!(
                 "  joint {}: rise time (10-90 %) {}, settling time (2 % band) {}",
                 i + 1,
                 show(rise[i]),

@@ -76,7 +76,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let fmu_dir = args.out.join("fmu");
     let identify_dir = args.out.join("identify");
 
-    println!("1/4 synthesizing experiment logs");
+    say!("1/4 synthesizing experiment logs");
     let seed = args.seed.to_string();
     let log_duration = args.log_duration.to_string();
     let synth: identify_cmd::SynthArgs = options(
@@ -92,7 +92,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     )?;
     identify_cmd::run_synth(&synth)?;
 
-    println!("2/4 identifying friction and masses");
+    say!("2/4 identifying friction and masses");
     identify_cmd::run_identify(&options(
         "identify",
         &[
@@ -108,7 +108,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let fitted = FittedParams::from_toml_file(&fitted_path)?;
     let fitted_robot = RobotParams::default().with_fitted(&fitted)?;
 
-    println!("3/4 packaging FMUs with the fitted parameters");
+    say!("3/4 packaging FMUs with the fitted parameters");
     fmu_cmd::run(&options(
         "fmu",
         &[
@@ -119,7 +119,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         ],
     )?)?;
 
-    println!("4/4 running the NRC closed loop through the FMUs");
+    say!("4/4 running the NRC closed loop through the FMUs");
     let through_fmus = fmu_closed_loop(&fmu_dir, args.duration)?;
     let sine = || ReferenceSignal::Sinusoid(Sinusoid::default());
     let nrc = |nominal: RobotParams, plant: RobotParams| {
@@ -164,7 +164,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let report_path = args.out.join("report.md");
     outputs.stage_bytes(&report_path, report.as_bytes())?;
     outputs.commit()?;
-    println!("wrote {}", report_path.display());
+    say!("wrote {}", report_path.display());
     Ok(())
 }
 

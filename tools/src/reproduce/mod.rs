@@ -86,7 +86,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
     outputs.commit()?;
     bar.inc(1);
     bar.finish_and_clear();
-    println!(
+    say!(
         "wrote {} ({} runs, {} figures)",
         args.out.join("report.md").display(),
         results.outcomes.len(),
