@@ -4,6 +4,8 @@
 # environment (.venv, created on first use from tests/python/requirements.txt).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source tools/prerequisites.sh
+require_test_packages
 
 cargo build --release --workspace
 cargo test --workspace --release

@@ -6,6 +6,7 @@
 //! stand in for the torques. Every problem found is an [`IdentifyError::Data`] naming the
 //! file, the line and the column, on one line.
 
+use scara_models::one_line;
 use std::io::Read;
 use std::path::Path;
 
@@ -520,10 +521,6 @@ impl Lines {
     fn last(&self) -> Option<usize> {
         self.rows.checked_sub(1).map(|k| self.of(k))
     }
-}
-
-fn one_line(message: &str) -> String {
-    message.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 #[cfg(test)]

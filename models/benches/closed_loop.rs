@@ -1,5 +1,6 @@
 //! The 10 s sinusoid closed loop with NRC and the full friction model, 1 ms control period
-//! and 0.1 ms RK4 substeps: the issue's speed target is ≤ 20 ms (500× real time).
+//! and 0.1 ms RK4 substeps: the issue's speed target is ≤ 20 ms (500× real time); and the
+//! CSV of that run written out, to compare with the loop.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector2;
@@ -32,6 +33,25 @@ fn closed_loop(c: &mut Criterion) {
             })
         });
     }
+    group.finish();
+
+    // Writing the 10 s run's CSV (10 001 rows) against simulating it: the output should cost
+    // a small fraction of the loop (issue 10's target: at most about 20 % of a run).
+    let mut law = ControlLaw::paper(ControlLawKind::Nrc, NominalModel::default());
+    let run = simulate(
+        &plant,
+        &mut law,
+        &reference,
+        StepSettings::default(),
+        x0,
+        10.0,
+    )
+    .unwrap();
+    let mut group = c.benchmark_group("trajectory_csv_10s");
+    group.sample_size(30);
+    group.bench_function("write_csv", |b| {
+        b.iter(|| run.write_csv(std::io::sink()).unwrap())
+    });
     group.finish();
 }
 

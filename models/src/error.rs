@@ -108,6 +108,12 @@ impl ModelError {
     }
 }
 
+/// A message on one line: runs of whitespace, line breaks included, become one space (the
+/// messages of parsers and the system span lines; every error here is one line).
+pub fn one_line(message: &str) -> String {
+    message.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -39,7 +39,7 @@ pub use control::{
     RobustController,
 };
 pub use dynamics::InertiaConstants;
-pub use error::ModelError;
+pub use error::{one_line, ModelError};
 pub use friction::{FrictionModel, GaussianForm, SignFunction};
 pub use metrics::{TrackingMetrics, Window};
 pub use params::{FittedParams, FrictionParams, RobotParams};

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::ModelError;
+use crate::error::{one_line, ModelError};
 use crate::friction::GaussianForm;
 use crate::ranges::{Range, Unit};
 
@@ -381,10 +381,6 @@ fn read(path: &Path) -> Result<String, ModelError> {
         file: path.display().to_string(),
         message: e.to_string(),
     })
-}
-
-fn one_line(message: &str) -> String {
-    message.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 fn line_of(text: &str, span: Option<std::ops::Range<usize>>) -> Option<usize> {

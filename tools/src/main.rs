@@ -21,6 +21,7 @@ mod simulate;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use scara_models::one_line;
 
 /// Simulation, reproduction and tooling for the SCARA robot of "A Novel Practical Robust
 /// Control Inheriting PID for SCARA Robot".
@@ -110,10 +111,6 @@ pub(crate) fn say_line(args: std::fmt::Arguments) {
             std::process::exit(0);
         }
     }
-}
-
-fn one_line(s: &str) -> String {
-    s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 /// An error and its causes on one line, each said once: a cause whose text the message
