@@ -15,42 +15,32 @@ fn closed_loop(c: &mut Criterion) {
         Vector2::new(0.1, 0.1),
         Vector2::repeat(std::f64::consts::FRAC_PI_6),
     );
+    let run = |kind: ControlLawKind| {
+        let mut law = ControlLaw::paper(kind, NominalModel::default());
+        simulate(
+            &plant,
+            &mut law,
+            &reference,
+            StepSettings::default(),
+            x0,
+            10.0,
+        )
+        .unwrap()
+    };
     let mut group = c.benchmark_group("closed_loop_10s_sine");
     group.sample_size(30);
     for kind in [ControlLawKind::Nrc, ControlLawKind::Pid] {
-        group.bench_function(kind.name(), |b| {
-            b.iter(|| {
-                let mut law = ControlLaw::paper(kind, NominalModel::default());
-                simulate(
-                    &plant,
-                    &mut law,
-                    &reference,
-                    StepSettings::default(),
-                    x0,
-                    10.0,
-                )
-                .unwrap()
-            })
-        });
+        group.bench_function(kind.name(), |b| b.iter(|| run(kind)));
     }
     group.finish();
 
     // Writing the 10 s run's CSV (10 001 rows) against simulating it: the output should cost
     // a small fraction of the loop (issue 10's target: at most about 20 % of a run).
-    let mut law = ControlLaw::paper(ControlLawKind::Nrc, NominalModel::default());
-    let run = simulate(
-        &plant,
-        &mut law,
-        &reference,
-        StepSettings::default(),
-        x0,
-        10.0,
-    )
-    .unwrap();
+    let trajectory = run(ControlLawKind::Nrc);
     let mut group = c.benchmark_group("trajectory_csv_10s");
     group.sample_size(30);
     group.bench_function("write_csv", |b| {
-        b.iter(|| run.write_csv(std::io::sink()).unwrap())
+        b.iter(|| trajectory.write_csv(std::io::sink()).unwrap())
     });
     group.finish();
 }

@@ -510,16 +510,13 @@ mod tests {
             phase: Vector2::new(0.2, 1.0),
             offset: Vector2::new(0.05, -0.1) * sign,
         };
-        for sign in [SignFunction::Exact, SignFunction::default()] {
-            let plant = Plant {
-                sign,
-                ..Plant::default()
-            };
+        // Largest |θ(t) + θ_mirror(t)| of the run and its mirror on `plant`.
+        let mirror_error = |plant: &Plant| {
             let run = |s: f64| {
                 let mut c = ControlLaw::paper(ControlLawKind::Pid, NominalModel::default());
                 let x0 = state(Vector2::zeros(), Vector2::zeros());
                 simulate(
-                    &plant,
+                    plant,
                     &mut c,
                     &trajectory(s),
                     StepSettings::default(),
@@ -529,16 +526,21 @@ mod tests {
                 .unwrap()
             };
             let (up, down) = (run(1.0), run(-1.0));
-            let worst = up
-                .samples
+            up.samples
                 .iter()
                 .zip(&down.samples)
                 .map(|(a, b)| (angles(&a.x) + angles(&b.x)).amax())
-                .fold(0.0, f64::max);
+                .fold(0.0, f64::max)
+        };
+        for sign in [SignFunction::Exact, SignFunction::default()] {
+            let worst = mirror_error(&Plant {
+                sign,
+                ..Plant::default()
+            });
             assert!(worst < 1e-12, "{sign:?}: mirror error {worst:e} rad");
         }
         // The printed form breaks the symmetry.
-        let printed = Plant {
+        let worst = mirror_error(&Plant {
             robot: RobotParams {
                 friction: FrictionParams {
                     gaussian: GaussianForm::Printed,
@@ -547,27 +549,7 @@ mod tests {
                 ..RobotParams::default()
             },
             ..Plant::default()
-        };
-        let run = |s: f64| {
-            let mut c = ControlLaw::paper(ControlLawKind::Pid, NominalModel::default());
-            let x0 = state(Vector2::zeros(), Vector2::zeros());
-            simulate(
-                &printed,
-                &mut c,
-                &trajectory(s),
-                StepSettings::default(),
-                x0,
-                4.0,
-            )
-            .unwrap()
-        };
-        let (up, down) = (run(1.0), run(-1.0));
-        let worst = up
-            .samples
-            .iter()
-            .zip(&down.samples)
-            .map(|(a, b)| (angles(&a.x) + angles(&b.x)).amax())
-            .fold(0.0, f64::max);
+        });
         assert!(worst > 1e-4, "printed form mirror error {worst:e} rad");
     }
 
