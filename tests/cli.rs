@@ -649,3 +649,72 @@ fn identify_refuses_a_bad_log_and_writes_nothing() {
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
+
+#[test]
+fn identify_names_undetermined_parameters_and_model_error_one_line_each() {
+    let dir = scratch("identify-checks");
+    let stdout = |o: &Output| String::from_utf8_lossy(&o.stdout).into_owned();
+    let synth = |name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let mut args = vec![
+            "synth",
+            "--out",
+            out.to_str().unwrap(),
+            "--duration",
+            "10",
+            "--seed",
+            "3",
+        ];
+        args.extend_from_slice(extra);
+        let o = scara(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        out.join("train.csv")
+    };
+    // A plant with the printed Gaussian form, fitted with the odd one: model error.
+    let printed = synth("printed", &["--gaussian", "printed"]);
+    let fitted = dir.join("printed.toml");
+    let o = scara(&[
+        "identify",
+        printed.to_str().unwrap(),
+        "--out",
+        fitted.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    let lines: Vec<&str> = text.lines().collect();
+    let residual = lines
+        .iter()
+        .filter(|l| l.starts_with("model error (residual): joint "))
+        .count();
+    assert!(residual >= 1, "{text}");
+    // Each undetermined parameter on one line: its name, its reason, an experiment.
+    let flagged: Vec<&&str> = lines
+        .iter()
+        .filter(|l| l.starts_with("not determined: "))
+        .collect();
+    assert!(!flagged.is_empty(), "{text}");
+    for l in &flagged {
+        assert!(l.contains("; to determine it: "), "{l}");
+    }
+    assert!(flagged.iter().any(|l| l.contains("scara excite")), "{text}");
+    let toml = fs::read_to_string(&fitted).unwrap();
+    assert!(toml.contains("determined = false"), "{toml}");
+
+    // The same experiment on a plant of the fitted form: no model error.
+    let odd = synth("odd", &[]);
+    let o = scara(&[
+        "identify",
+        odd.to_str().unwrap(),
+        "--out",
+        dir.join("odd.toml").to_str().unwrap(),
+        "--offset",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(
+        text.lines().any(|l| l.starts_with("no model error found")),
+        "{text}"
+    );
+    assert!(!text.contains("model error ("), "{text}");
+    assert!(text.contains("torque offset = "), "{text}");
+}

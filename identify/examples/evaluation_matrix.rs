@@ -7,7 +7,8 @@
 //! writes `DIR/matrix.md` (the tables, also printed) and `DIR/matrix.csv` (one row per
 //! log and parameter). Options: `--robots N` (true robots per class, default 10),
 //! `--classes a,b,...` (default: all; `--list` shows them), `--seed S` (default 1),
-//! `--threads N` (logs fitted at once, default 2), `--no-refine`.
+//! `--threads N` (logs fitted at once, default 2), `--no-refine`, `--offset` (fit a torque
+//! offset per joint, `FitSettings::offset`).
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -39,6 +40,7 @@ fn main() -> Result<(), IdentifyError> {
             "--threads" => settings.threads = parse("--threads", args.next())?,
             "--out" => out = Some(parse("--out", args.next())?),
             "--no-refine" => settings.refine = false,
+            "--offset" => settings.fit.offset = true,
             "--classes" => {
                 let list: String = parse("--classes", args.next())?;
                 let all = standard_classes();
@@ -73,7 +75,7 @@ fn main() -> Result<(), IdentifyError> {
             other => {
                 return Err(bad(
                     other,
-                    "unknown option (--robots, --classes, --seed, --threads, --out, --no-refine, --list)",
+                    "unknown option (--robots, --classes, --seed, --threads, --out, --no-refine, --offset, --list)",
                 ))
             }
         }
@@ -94,6 +96,9 @@ fn main() -> Result<(), IdentifyError> {
     }
     if !settings.refine {
         command += " --no-refine";
+    }
+    if settings.fit.offset {
+        command += " --offset";
     }
     if let Some(dir) = &out {
         command += &format!(" --out {}", dir.display());

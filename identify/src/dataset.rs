@@ -384,14 +384,8 @@ impl Dataset {
             let total = energy[i].iter().sum::<f64>().max(f64::MIN_POSITIVE);
             let n = self.n.max(1) as f64;
             RegimeShares {
-                rest: (
-                    energy[i][0] / total,
-                    self.rest[i].len() as f64 / n,
-                ),
-                reversal: (
-                    energy[i][1] / total,
-                    self.reversal[i].len() as f64 / n,
-                ),
+                rest: (energy[i][0] / total, self.rest[i].len() as f64 / n),
+                reversal: (energy[i][1] / total, self.reversal[i].len() as f64 / n),
             }
         })
     }
@@ -806,7 +800,10 @@ impl Dataset {
         let mut next = [0usize; 2];
         self.sweep::<4>(std::slice::from_ref(&e.nonlinear), |row, fixed, _, phi| {
             for i in 0..2 {
-                if self.rest[i].get(next[i]).is_some_and(|&r| r as usize == row) {
+                if self.rest[i]
+                    .get(next[i])
+                    .is_some_and(|&r| r as usize == row)
+                {
                     next[i] += 1;
                     continue;
                 }
@@ -816,6 +813,50 @@ impl Dataset {
         });
         let rows = self.fitted_rows();
         [0, 1].map(|i| (sum[i] / rows[i].max(1) as f64).sqrt())
+    }
+
+    /// Per joint, the weighted mean of the filtered-torque residual of estimate `e` under
+    /// the fit's current weights (rows at rest weigh 0, outliers their Huber weight), with
+    /// its standard error from the means of consecutive blocks of `block` rows (the
+    /// residual is correlated over the filters' length): `(mean, standard error)` (N·m).
+    /// A torque offset the model lacks shows here; [`crate::offset`] fits it.
+    pub fn residual_mean(&self, e: &Estimate, block: usize) -> [(f64, f64); 2] {
+        let block = block.max(1);
+        let mut weights = self.weights();
+        // Per joint, each block's (Σ w r, Σ w).
+        let mut blocks: [Vec<(f64, f64)>; 2] = [Vec::new(), Vec::new()];
+        let mut current = [(0.0, 0.0); 2];
+        self.sweep::<4>(std::slice::from_ref(&e.nonlinear), |row, fixed, _, phi| {
+            let w = weights.at(row);
+            for i in 0..2 {
+                let r = fixed[i].residual(i, &e.linear, (phi[2 * i], phi[2 * i + 1]));
+                current[i].0 += w[i] * r;
+                current[i].1 += w[i];
+                if (row + 1) % block == 0 {
+                    blocks[i].push(std::mem::take(&mut current[i]));
+                }
+            }
+        });
+        [0, 1].map(|i| {
+            if current[i].1 > 0.0 {
+                blocks[i].push(current[i]);
+            }
+            let b: Vec<(f64, f64)> = blocks[i].iter().copied().filter(|x| x.1 > 0.0).collect();
+            let (sum, weight) = b.iter().fold((0.0, 0.0), |a, x| (a.0 + x.0, a.1 + x.1));
+            if weight <= 0.0 {
+                return (0.0, f64::INFINITY);
+            }
+            let mean = sum / weight;
+            // The ratio estimator's variance over blocks: n/(n − 1) Σ (S_b − m W_b)² / W².
+            let n = b.len() as f64;
+            let se = if b.len() < 2 {
+                f64::INFINITY
+            } else {
+                let ss: f64 = b.iter().map(|x| (x.0 - mean * x.1).powi(2)).sum();
+                (n / (n - 1.0) * ss).sqrt() / weight
+            };
+            (mean, se)
+        })
     }
 
     /// Measured against predicted filtered torque, log by log, for plots: `logs` are the

@@ -18,6 +18,7 @@ use crate::checks::{self, CheckSettings};
 use crate::dataset::{Dataset, RestDwell};
 use crate::error::IdentifyError;
 use crate::log::ExperimentLog;
+use crate::offset;
 use crate::params::{nonlinear_parameters, Estimate};
 use crate::refine::{refine, RefineSettings};
 use crate::regressor::NonlinearParams;
@@ -82,6 +83,8 @@ pub struct FitSettings {
     /// intervals and the model-error checks; `None` reports the fit's own statistics
     /// only.
     pub checks: Option<CheckSettings>,
+    /// Fit a constant torque offset per joint ([`crate::offset`]); [`identify`] only.
+    pub offset: bool,
 }
 
 impl Default for FitSettings {
@@ -106,6 +109,7 @@ impl Default for FitSettings {
             zero_order_hold: true,
             rest: Some(RestDwell::default()),
             checks: Some(CheckSettings::default()),
+            offset: false,
         }
     }
 }
@@ -233,6 +237,7 @@ pub fn fit_with_progress(
         runs: outcome.runs,
         refinement: None,
         checks: None,
+        offset: None,
     }
 }
 
@@ -257,6 +262,23 @@ pub fn identify(
     settings: &FitSettings,
     progress: Progress,
 ) -> Result<Identification, IdentifyError> {
+    // With an offset, everything below sees the logs with the offset taken off.
+    let offset = settings
+        .offset
+        .then(|| offset::fit_offset(logs, robot, settings, progress))
+        .transpose()?;
+    let shifted: Option<(Vec<ExperimentLog>, Option<ExperimentLog>)> = offset.map(|o| {
+        (
+            logs.iter()
+                .map(|l| offset::without_offset(l, o.value))
+                .collect(),
+            validation.map(|v| offset::without_offset(v, o.value)),
+        )
+    });
+    let (logs, validation) = match &shifted {
+        Some((l, v)) => (&l[..], v.as_ref()),
+        None => (logs, validation),
+    };
     progress("prepare", 0.0);
     let data = Dataset::prepare(logs, robot, settings)?;
     let held_out = validation
@@ -276,6 +298,7 @@ pub fn identify(
         let inner = FitSettings {
             checks: None,
             refine: None,
+            offset: false,
             ..settings.clone()
         };
         let method = |logs: &[ExperimentLog]| -> Result<FitReport, IdentifyError> {
@@ -289,12 +312,15 @@ pub fn identify(
             robot,
             settings,
             c,
-            &method,
-            settings.refine.is_none(),
+            checks::Refit {
+                method: &method,
+                same_method: settings.refine.is_none(),
+            },
         );
         checks::apply(&mut report, &found, c);
         progress("checks", 1.0);
     }
+    report.offset = offset;
     report.validation_rms = held_out.as_ref().map(|v| v.residual_rms(&report.estimate));
     Ok(Identification {
         report,

@@ -105,6 +105,26 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
     if let Some(c) = &report.checks {
         fit.insert("checks".into(), Value::Table(checks_table(c)));
     }
+    if let Some(o) = &report.offset {
+        let mut t = Table::new();
+        t.insert("value".into(), floats(&o.value));
+        t.insert("std_error".into(), floats(&o.std_error));
+        let ci = o.ci95();
+        t.insert("ci95_joint1".into(), floats(&[ci[0].0, ci[0].1]));
+        t.insert("ci95_joint2".into(), floats(&[ci[1].0, ci[1].1]));
+        t.insert("unit".into(), Value::String("N·m".into()));
+        t.insert("rounds".into(), Value::Integer(o.rounds as i64));
+        t.insert("converged".into(), Value::Boolean(o.converged));
+        t.insert(
+            "note".into(),
+            Value::String(
+                "logged torque less the model's; the other values are fitted to the logs with \
+                 it taken off"
+                    .into(),
+            ),
+        );
+        fit.insert("torque_offset".into(), Value::Table(t));
+    }
     let mut corr = Table::new();
     corr.insert(
         "names".into(),
@@ -175,7 +195,10 @@ fn checks_table(c: &Checks) -> Table {
     }
     match &c.halves {
         Some(Ok(h)) => {
-            let z: Vec<f64> = h.z.iter().map(|z| if z.is_finite() { *z } else { 0.0 }).collect();
+            let z: Vec<f64> =
+                h.z.iter()
+                    .map(|z| if z.is_finite() { *z } else { 0.0 })
+                    .collect();
             t.insert("halves_z".into(), floats(&z));
         }
         Some(Err(why)) => {
@@ -193,6 +216,26 @@ fn checks_table(c: &Checks) -> Table {
 
 fn floats(v: &[f64]) -> Value {
     Value::Array(v.iter().map(|x| Value::Float(*x)).collect())
+}
+
+/// The parameters a fitted-parameter file marks as not determined (`determined = false`
+/// in `[fit.<name>]`), each with its `reason` (empty where the file gives none), in the
+/// order of [`PARAM_NAMES`].
+pub fn undetermined(params: &FittedParams) -> Vec<(&'static str, String)> {
+    let Some(fit) = &params.fit else {
+        return Vec::new();
+    };
+    PARAM_NAMES
+        .iter()
+        .filter_map(|name| {
+            let t = fit.get(*name)?.as_table()?;
+            let determined = t.get("determined").and_then(Value::as_bool).unwrap_or(true);
+            (!determined).then(|| {
+                let reason = t.get("reason").and_then(Value::as_str).unwrap_or("");
+                (*name, reason.to_owned())
+            })
+        })
+        .collect()
 }
 
 /// Serialise a fitted-parameter file.

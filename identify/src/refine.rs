@@ -535,6 +535,8 @@ pub fn refine(
             rms_torque: (t0, t1),
             assumptions: settings.describe(),
         }),
+        // The start's checks judged the start's parameters, not these.
+        checks: None,
         ..start.clone()
     })
 }

@@ -5,6 +5,7 @@ use nalgebra::DMatrix;
 use scara_models::GaussianForm;
 
 use crate::checks::Checks;
+use crate::offset::TorqueOffset;
 use crate::params::{Estimate, Parameter, ParameterSpec};
 use crate::refine::Refinement;
 use crate::search::SearchRun;
@@ -151,6 +152,9 @@ pub struct FitReport {
     /// they ran; the flags and widened intervals they led to are in
     /// [`FitReport::parameters`].
     pub checks: Option<Checks>,
+    /// The torque offset per joint, where one was fitted ([`crate::offset`]): the rest of
+    /// the report is of the logs with it taken off.
+    pub offset: Option<TorqueOffset>,
 }
 
 impl FitReport {

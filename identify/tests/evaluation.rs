@@ -578,6 +578,11 @@ fn metrics_compute_as_defined_on_a_hand_made_case() {
                 rms_at_truth: Some([0.01, 0.01]),
                 floor: 0.01,
                 refine_iterations: None,
+                model_error: Some(if k == 3 {
+                    vec!["residual".to_owned()]
+                } else {
+                    Vec::new()
+                }),
             }),
         })
         .collect();
@@ -605,6 +610,10 @@ fn metrics_compute_as_defined_on_a_hand_made_case() {
     // 12 parameters × 3 of 4 covered, plus l 2 of 3.
     assert_eq!(s.coverage, (12 * 3 + 2, 12 * 4 + 3));
     assert!(s.flags.is_empty());
+    assert_eq!(s.flagged, (0, 12 * 4 + 3));
+    // Log 3 (of the four fitted) had model error found.
+    assert_eq!(s.model_error, (1, 4));
+    assert_eq!(s.model_error_kinds["residual"], 1);
     assert_eq!(s.seconds, (1.5, 3.0));
     assert_eq!(s.residual_over_floor, [2.0, 4.0]);
     assert_eq!(s.truth_over_floor, [1.0, 1.0]);
@@ -698,7 +707,14 @@ fn a_small_matrix_runs_end_to_end_and_renders() {
             assert_eq!(fit.parameters.len(), 13);
             assert!(fit.floor > 0.0 && fit.rms.iter().all(|r| r.is_finite()));
         }
-        assert_eq!(run.summary.coverage.1, 2 * 13);
+        // Every pair is counted once, flagged or in the coverage.
+        let s = &run.summary;
+        assert_eq!(s.flagged.1, 2 * 13);
+        assert_eq!(s.coverage_all.1, 2 * 13);
+        assert_eq!(s.coverage.1 + s.flagged.0, 2 * 13);
+        // The separable fit runs the checks; the refinement here does not.
+        let checked = usize::from(run.method == Method::Separable) * 2;
+        assert_eq!(s.model_error.1, checked);
     }
     // The same settings give the same numbers on one thread.
     let again = run_matrix(
@@ -721,8 +737,12 @@ fn a_small_matrix_runs_end_to_end_and_renders() {
     let csv = render::csv(&result);
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 1 + 3 * 2 * 13);
-    let columns = lines[0].split(',').count();
-    assert!(lines.iter().all(|l| l.split(',').count() == columns));
+    // Reasons contain commas: read the fields as CSV, not by splitting lines.
+    let mut reader = csv::Reader::from_reader(csv.as_bytes());
+    let columns = reader.headers().unwrap().len();
+    let records: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(records.len(), 3 * 2 * 13);
+    assert!(records.iter().all(|r| r.len() == columns));
     let _ = CONTROL_PERIOD;
 }
 

@@ -51,11 +51,15 @@ fn fit_recovers_the_truth_with_honest_intervals() {
 
     let settings = FitSettings::default();
     let nominal = RobotParams::default();
-    let report = identify(&[train], Some(&validation), &nominal, &settings, &|_, _| {})
-        .unwrap()
-        .report;
+    let identified =
+        identify(&[train], Some(&validation), &nominal, &settings, &|_, _| {}).unwrap();
+    let report = identified.report;
     assert_eq!(report.status, FitStatus::Converged, "{:?}", report.runs);
-    assert_eq!(report.residuals, 2 * (20_001 - 2 * 250));
+    // Every kept row, less the rows in dwells at rest, which the fit leaves out.
+    let data = &identified.data;
+    assert_eq!(data.residual_count(), 2 * (20_001 - 2 * 250));
+    let rest: usize = data.rest_rows().iter().map(|r| r.len()).sum();
+    assert_eq!(report.residuals, data.residual_count() - rest);
 
     let truth_values = Estimate::of(&truth).values();
     let mut inside = 0;

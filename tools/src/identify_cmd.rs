@@ -62,6 +62,11 @@ pub struct IdentifyArgs {
     /// Cut-off of the parallel filter on measured and predicted torque (Hz).
     #[arg(long, default_value_t = FitSettings::default().torque_cutoff)]
     pub torque_cutoff: f64,
+    /// Fit a constant torque offset per joint (a biased torque sensor or current
+    /// measurement) beside the parameters, and report it; the parameters are then fitted
+    /// to the torques with the offset taken off.
+    #[arg(long)]
+    pub offset: bool,
     /// Refine by output error: simulate the closed loop from the logged reference (columns
     /// qd1, qd2) with the controller of the experiment, and fit positions and torques.
     #[arg(long)]
@@ -226,6 +231,7 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         position_cutoff: args.position_cutoff,
         torque_cutoff: args.torque_cutoff,
         refine,
+        offset: args.offset,
         ..FitSettings::default()
     };
     let bar = spinner("prepare");
@@ -300,49 +306,57 @@ fn summary(report: &FitReport) -> String {
             let _ = write!(s, "   NOT DETERMINED");
         }
     }
+    if let Some(o) = &report.offset {
+        let _ = write!(
+            s,
+            "\n  torque offset = {:.5} ± {:.5} / {:.5} ± {:.5} N·m (joint 1 / joint 2; {} fits{})",
+            o.value[0],
+            o.std_error[0],
+            o.value[1],
+            o.std_error[1],
+            o.rounds,
+            if o.converged { "" } else { ", not converged" }
+        );
+    }
     s += &checks_summary(report);
     s
 }
 
-/// The terminal's account of the checks: each undetermined parameter by name with its
-/// reason and experiment, and each finding of model error.
+/// The terminal's account of the checks, one line each: every undetermined parameter by
+/// name with its reason and the experiment that would determine it, every finding of model
+/// error, or that none was found.
 fn checks_summary(report: &FitReport) -> String {
     let mut s = String::new();
     let Some(c) = &report.checks else {
         return s;
     };
-    let undetermined: Vec<_> = report.undetermined().collect();
-    if !undetermined.is_empty() {
+    for p in report.undetermined() {
         let _ = write!(
             s,
-            "\nnot determined by the log{} ({} of {}):",
-            if report.residuals > 0 { "s" } else { "" },
-            undetermined.len(),
-            report.parameters.len()
+            "\nnot determined: {}: {}",
+            p.name,
+            p.reason.as_deref().unwrap_or("no reason recorded")
         );
-        for p in undetermined {
-            let _ = write!(s, "\n  {}: {}", p.name, p.reason.as_deref().unwrap_or("?"));
-            if let Some(x) = &p.experiment {
-                let _ = write!(s, "\n      to determine it: {x}");
-            }
+        if let Some(x) = &p.experiment {
+            let _ = write!(s, "; to determine it: {x}");
         }
     }
+    for f in &c.findings {
+        let _ = write!(s, "\nmodel error ({}): {}", f.kind.name(), f.message);
+    }
     if c.model_error() {
-        s += "\nMODEL ERROR: the model does not fit these logs as it fits its own simulated twin:";
-        for f in &c.findings {
-            let _ = write!(s, "\n  {}: {}", f.kind.name(), f.message);
-        }
         if c.scale_factor > 1.0 {
             let _ = write!(
                 s,
-                "\n  every interval is widened by {:.2} for it",
+                "\nmodel error: every interval is widened by {:.2} for it",
                 c.scale_factor
             );
         }
     } else {
         let _ = write!(
             s,
-            "\nno model error found (residual {} the twin's; halves agree)",
+            "\nno model error found (residual {} the fit's on the log's simulated twin; the \
+             halves agree)",
             match c.residual_ratio() {
                 Some(r) => format!("{:.2} / {:.2} times", r[0], r[1]),
                 None => "not compared with".to_owned(),
@@ -350,7 +364,10 @@ fn checks_summary(report: &FitReport) -> String {
         );
     }
     if let Some(Err(why)) = &c.twin {
-        let _ = write!(s, "\n  (no twin: {why})");
+        let _ = write!(s, "\nno twin: {why}");
+    }
+    if let Some(Err(why)) = &c.halves {
+        let _ = write!(s, "\nno halves: {why}");
     }
     s
 }
@@ -457,6 +474,26 @@ fn report_markdown(
             v[0], v[1]
         );
     }
+    if let Some(o) = &report.offset {
+        let ci = o.ci95();
+        let _ = writeln!(
+            s,
+            "\nTorque offset (logged torque less the model's; the parameters above are fitted to \
+             the torques with it taken off): joint 1 {:.5} ± {:.5} N·m (95 %: [{:.5}, {:.5}]), \
+             joint 2 {:.5} ± {:.5} N·m (95 %: [{:.5}, {:.5}]); {} fits{}. Its standard error \
+             leaves out its correlation with the other parameters.",
+            o.value[0],
+            o.std_error[0],
+            ci[0].0,
+            ci[0].1,
+            o.value[1],
+            o.std_error[1],
+            ci[1].0,
+            ci[1].1,
+            o.rounds,
+            if o.converged { "" } else { ", not converged" }
+        );
+    }
     s += &checks_markdown(report);
     s += "\n## How to read this\n\n";
     s += "- The masses are identifiable because the CAD geometry and inertias (I1, I2, m3, c1, \
@@ -556,7 +593,12 @@ fn checks_markdown(report: &FitReport) -> String {
     } else {
         s += "Not determined by the logs (their intervals are not to be trusted):\n\n";
         for p in undetermined {
-            let _ = writeln!(s, "- **{}**: {}", p.name, p.reason.as_deref().unwrap_or("?"));
+            let _ = writeln!(
+                s,
+                "- **{}**: {}",
+                p.name,
+                p.reason.as_deref().unwrap_or("?")
+            );
             if let Some(x) = &p.experiment {
                 let _ = writeln!(s, "  To determine it: {x}.");
             }

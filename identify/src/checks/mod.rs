@@ -202,6 +202,17 @@ impl Checks {
 /// A method that fits logs: what the checks fit the twin and the halves with.
 pub type Method<'a> = &'a dyn Fn(&[ExperimentLog]) -> Result<FitReport, IdentifyError>;
 
+/// How the checks fit again: the method, and whether it is the method that produced the
+/// report checked, so that its errors on the twin are the report's own and may widen its
+/// intervals.
+#[derive(Clone, Copy)]
+pub struct Refit<'a> {
+    /// The method.
+    pub method: Method<'a>,
+    /// Whether it produced the report.
+    pub same_method: bool,
+}
+
 fn excitation(logs: &[ExperimentLog], cutoff: f64) -> LogExcitation {
     let mut sums = [[0.0; 2]; 2];
     let mut count = 0usize;
@@ -253,9 +264,7 @@ fn fitted_robot(report: &FitReport, robot: &RobotParams) -> RobotParams {
 
 /// Run the checks of `settings` on the fit `report` of `logs` (`data` the logs as the
 /// separable fit prepares them, whose residuals the checks compare; `fit_settings` its
-/// preprocessing), fitting the twin and the halves with `method`. `same_method`: whether
-/// `method` is the method that produced `report`, so that the twin's errors are its
-/// own and may widen its intervals.
+/// preprocessing), fitting the twin and the halves as `refit` says.
 pub fn check(
     report: &FitReport,
     logs: &[ExperimentLog],
@@ -263,9 +272,12 @@ pub fn check(
     robot: &RobotParams,
     fit_settings: &FitSettings,
     settings: &CheckSettings,
-    method: Method,
-    same_method: bool,
+    refit: Refit,
 ) -> Checks {
+    let Refit {
+        method,
+        same_method,
+    } = refit;
     let t = &settings.thresholds;
     let fitted = fitted_robot(report, robot);
     let noise: Vec<LogNoise> = logs.iter().map(LogNoise::of).collect();
@@ -335,8 +347,12 @@ pub fn check(
                 .collect()
         };
         let fit = |first: bool| -> Result<Vec<(f64, f64)>, String> {
-            let r = method(&split(first)).map_err(|e| format!("a half could not be fitted: {e}"))?;
-            Ok(r.parameters.iter().map(|p| (p.value, p.std_error)).collect())
+            let r =
+                method(&split(first)).map_err(|e| format!("a half could not be fitted: {e}"))?;
+            Ok(r.parameters
+                .iter()
+                .map(|p| (p.value, p.std_error))
+                .collect())
         };
         let (first, second) = (fit(true)?, fit(false)?);
         let z = first
@@ -406,13 +422,12 @@ pub fn check(
         }
     }
     if let Some(Ok(h)) = &checks.halves {
-        let apart: Vec<String> = h
-            .z
-            .iter()
-            .zip(&report.parameters)
-            .filter(|(z, _)| z.abs() > t.halves_z)
-            .map(|(z, p)| format!("{} (z = {z:+.1})", p.name))
-            .collect();
+        let apart: Vec<String> =
+            h.z.iter()
+                .zip(&report.parameters)
+                .filter(|(z, _)| z.abs() > t.halves_z)
+                .map(|(z, p)| format!("{} (z = {z:+.1})", p.name))
+                .collect();
         if !apart.is_empty() {
             checks.findings.push(Finding {
                 kind: CheckKind::Halves,
@@ -437,8 +452,7 @@ fn bound_slack(report: &FitReport, k: usize) -> Option<(f64, f64, String)> {
         // `x ≥ other`.
         let constraint = linear_constraints()
             .into_iter()
-            .filter(|c| c.upper == slot)
-            .last()?;
+            .rfind(|c| c.upper == slot)?;
         return match constraint.lower {
             None => Some((p.value, se(k), format!("{} ≥ 0", p.name))),
             Some(lower) => {
@@ -476,7 +490,11 @@ fn bound_slack(report: &FitReport, k: usize) -> Option<(f64, f64, String)> {
 
 /// An experiment that would determine parameter `p`, flagged for `kind`, given how much
 /// the logs excite the arm.
-pub fn suggested_experiment(p: &ParameterEstimate, kind: FlagKind, e: &LogExcitation) -> Option<String> {
+pub fn suggested_experiment(
+    p: &ParameterEstimate,
+    kind: FlagKind,
+    e: &LogExcitation,
+) -> Option<String> {
     use Parameter::*;
     let accel = format!(
         "this log's RMS accelerations are {:.2} and {:.2} rad/s²",
@@ -529,11 +547,14 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
     };
     for (k, p) in report.parameters.iter_mut().enumerate() {
         let se = p.statistical_error;
-        let mut total = se;
-        if let Some(e) = twin_error.and_then(|e| e.get(k)) {
-            total = flags::widened(se, *e);
-        }
-        total *= checks.scale_factor;
+        // Widened by the method's error on the twin, then by the scale factor of model
+        // error; each widening that makes the interval too wide for the value is named
+        // as the reason.
+        let twin_only = match twin_error.and_then(|e| e.get(k)) {
+            Some(e) => flags::widened(se, *e),
+            None => se,
+        };
+        let total = twin_only * checks.scale_factor;
         p.widen_to(total);
         let unit = if p.unit.is_empty() {
             String::new()
@@ -602,10 +623,11 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
                 ),
             ));
         }
+        let excitation = reasons
+            .iter()
+            .any(|(kind, _)| *kind == FlagKind::Excitation);
         if let Some(e) = twin_error.and_then(|e| e.get(k)) {
-            if !reasons.iter().any(|(kind, _)| *kind == FlagKind::Excitation)
-                && flags::too_uncertain(p.value, p.std_error, t.relative_error)
-            {
+            if !excitation && flags::too_uncertain(p.value, twin_only, t.relative_error) {
                 reasons.push((
                     FlagKind::MethodError,
                     format!(
@@ -616,6 +638,21 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
                     ),
                 ));
             }
+        }
+        if !excitation
+            && checks.scale_factor > 1.0
+            && !flags::too_uncertain(p.value, twin_only, t.relative_error)
+            && flags::too_uncertain(p.value, total, t.relative_error)
+        {
+            reasons.push((
+                FlagKind::ModelError,
+                format!(
+                    "model error: with its interval widened {:.2} times for the residual above \
+                     the twin's, its standard error is {} of the value",
+                    checks.scale_factor,
+                    percent(flags::relative_error(p.value, total))
+                ),
+            ));
         }
         if let Some(h) = halves {
             if let Some(z) = h.z.get(k).filter(|z| z.abs() > t.halves_z) {

@@ -127,7 +127,9 @@ pub fn noise_floor(
     let smooth = position_filter.filtfilt(&e);
     let acceleration = derivative(&derivative(&smooth, dt), dt);
     let filtered = torque_filter.filtfilt(&acceleration);
-    let edge = torque_filter.edge_samples().max(position_filter.edge_samples());
+    let edge = torque_filter
+        .edge_samples()
+        .max(position_filter.edge_samples());
     let inner = &filtered[edge.min(len / 4)..len - edge.min(len / 4)];
     let per_step = (inner.iter().map(|v| v * v).sum::<f64>() / inner.len() as f64).sqrt();
     Ok([0, 1].map(|i| {

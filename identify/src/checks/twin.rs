@@ -23,8 +23,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use scara_models::{
-    simulate, state, ControlInput, Controller, MassUncertainty, Plant, Reference,
-    ReferenceSample, RobotParams, StepSettings,
+    simulate, state, ControlInput, Controller, MassUncertainty, Plant, Reference, ReferenceSample,
+    RobotParams, StepSettings,
 };
 
 use super::noise::LogNoise;

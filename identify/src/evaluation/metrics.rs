@@ -9,8 +9,13 @@
 //! - **Coverage**: the share of (log, parameter) pairs whose 95 % interval
 //!   ([`ParameterEstimate::ci95`]) contains the truth, counting only parameters that are
 //!   not flagged ([`flag_of`]) and that have a true value in the class.
-//! - **Flags**: how often [`flag_of`] fires (by reason), and how often a bound is active
-//!   ([`ParameterEstimate::at_bound`], reported, not a flag for coverage).
+//! - **Flags**: how often [`flag_of`] fires (by kind of reason, [`flag_kinds`]), the share
+//!   of (log, parameter) pairs flagged, and how often a bound is active
+//!   ([`ParameterEstimate::at_bound`]; an active bound is also a flag once the checks
+//!   run).
+//! - **Model error**: the logs on which the fit's checks found model error
+//!   ([`crate::checks::Checks::findings`]), of those the checks ran on, by kind of
+//!   finding.
 //! - **Residual against the noise floor**: the fit's filtered-torque residual RMS per
 //!   joint ([`crate::FitReport::rms`]) divided by the **σ-floor**: the RMS that white
 //!   torque noise of the class's σ leaves after the fit's own preprocessing of the
@@ -23,20 +28,33 @@
 
 use std::collections::BTreeMap;
 
+use crate::checks::FlagKind;
 use crate::error::IdentifyError;
 use crate::filter::LowPass;
 use crate::fit::FitSettings;
 use crate::params::{NP, PARAM_NAMES};
 use crate::report::ParameterEstimate;
 
-/// The flag a parameter estimate carries, if any: its reason.
-///
-/// The fit does not flag parameters yet (issue 8, item 3: `determined = false` with a
-/// `reason`). Until it does, no parameter is flagged and coverage counts all of them;
-/// when it does, this is the one line to change:
-/// `(!p.determined).then(|| p.reason.clone())`.
-pub fn flag_of(_p: &ParameterEstimate) -> Option<String> {
-    None
+/// The flag a parameter estimate carries, if any: its reason (issue 8, item 3: the fit's
+/// checks set `determined = false` with a `reason`, [`crate::checks`]). A flag without a
+/// reason reads "not determined".
+pub fn flag_of(p: &ParameterEstimate) -> Option<String> {
+    (!p.determined).then(|| {
+        p.reason
+            .clone()
+            .unwrap_or_else(|| "not determined".to_owned())
+    })
+}
+
+/// The kinds of reason a flag names ([`FlagKind::label`]), for counting: one reason may
+/// name several. A reason that names none counts as itself.
+pub fn flag_kinds(reason: &str) -> Vec<String> {
+    let kinds = FlagKind::of_reason(reason);
+    if kinds.is_empty() {
+        vec![reason.to_owned()]
+    } else {
+        kinds.into_iter().map(|k| k.label().to_owned()).collect()
+    }
 }
 
 /// The outcome of one fit of one log.
@@ -58,6 +76,9 @@ pub struct FitOutcome {
     pub floor: f64,
     /// Levenberg–Marquardt iterations of the refinement; `None` for the separable fit.
     pub refine_iterations: Option<u64>,
+    /// The checks' findings of model error by kind ([`crate::checks::CheckKind::name`],
+    /// empty where none fired); `None` where the checks did not run on this fit.
+    pub model_error: Option<Vec<String>>,
 }
 
 /// One log of a class and what its fit returned.
@@ -172,8 +193,17 @@ pub struct ClassSummary {
     pub statuses: BTreeMap<String, usize>,
     /// Why logs have no fit, one entry per log.
     pub failures: Vec<String>,
-    /// Flags by reason (count of (log, parameter) pairs).
+    /// Flags by kind of reason ([`flag_kinds`]; count of (log, parameter) pairs: a pair
+    /// flagged for two reasons counts under each).
     pub flags: BTreeMap<String, usize>,
+    /// Flagged (log, parameter) pairs, and all pairs with a true value.
+    pub flagged: (usize, usize),
+    /// Covered pairs among all pairs with a true value, flagged or not.
+    pub coverage_all: (usize, usize),
+    /// Logs on which the checks found model error, and logs the checks ran on.
+    pub model_error: (usize, usize),
+    /// Logs with a finding of model error, by the finding's kind.
+    pub model_error_kinds: BTreeMap<String, usize>,
     /// Median and largest fit wall time (s).
     pub seconds: (f64, f64),
     /// Median over logs of residual RMS / σ-floor per joint.
@@ -265,6 +295,9 @@ pub fn summarise(logs: &[LogOutcome]) -> ClassSummary {
         .collect();
     let mut parameters = Vec::with_capacity(NP);
     let mut coverage = (0, 0);
+    let mut flagged = 0;
+    let mut pairs = 0;
+    let mut covered_all = 0;
     for (k, &name) in PARAM_NAMES.iter().enumerate() {
         let mut errors = Vec::new();
         let mut s = ParameterSummary {
@@ -281,10 +314,17 @@ pub fn summarise(logs: &[LogOutcome]) -> ClassSummary {
                 continue;
             };
             s.logs += 1;
+            pairs += 1;
+            covered_all += usize::from(covers(p, truth));
             errors.push(relative_error(p.value, truth).abs());
             s.at_bound += usize::from(p.at_bound);
             match flag_of(p) {
-                Some(reason) => *flags.entry(reason).or_insert(0) += 1,
+                Some(reason) => {
+                    flagged += 1;
+                    for kind in flag_kinds(&reason) {
+                        *flags.entry(kind).or_insert(0) += 1;
+                    }
+                }
                 None => {
                     s.unflagged += 1;
                     s.covered += usize::from(covers(p, truth));
@@ -296,6 +336,20 @@ pub fn summarise(logs: &[LogOutcome]) -> ClassSummary {
         coverage.0 += s.covered;
         coverage.1 += s.unflagged;
         parameters.push(s);
+    }
+    let mut model_error = (0, 0);
+    let mut model_error_kinds = BTreeMap::new();
+    for (_, f) in &fits {
+        if let Some(kinds) = &f.model_error {
+            model_error.1 += 1;
+            model_error.0 += usize::from(!kinds.is_empty());
+            let mut seen: Vec<&String> = kinds.iter().collect();
+            seen.sort();
+            seen.dedup();
+            for k in seen {
+                *model_error_kinds.entry(k.clone()).or_insert(0) += 1;
+            }
+        }
     }
     let seconds: Vec<f64> = fits.iter().map(|(_, f)| f.seconds).collect();
     let per_joint = |g: &dyn Fn(&FitOutcome) -> Option<[f64; 2]>| -> [f64; 2] {
@@ -314,6 +368,10 @@ pub fn summarise(logs: &[LogOutcome]) -> ClassSummary {
         statuses,
         failures,
         flags,
+        flagged: (flagged, pairs),
+        coverage_all: (covered_all, pairs),
+        model_error,
+        model_error_kinds,
         seconds: (
             quantile(&seconds, 0.5),
             seconds.iter().copied().fold(f64::NAN, f64::max),

@@ -226,6 +226,52 @@ fn flag_table(out: &mut String, runs: &[&ClassRun]) {
     }
 }
 
+fn fraction(n: (usize, usize)) -> String {
+    if n.1 == 0 {
+        "—".to_owned()
+    } else {
+        format!("{}/{} = {:.1} %", n.0, n.1, 100.0 * n.0 as f64 / n.1 as f64)
+    }
+}
+
+fn counts(map: &std::collections::BTreeMap<String, usize>) -> String {
+    if map.is_empty() {
+        "none".to_owned()
+    } else {
+        map.iter()
+            .map(|(r, n)| format!("{r}: {n}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+fn checks_table(out: &mut String, runs: &[&ClassRun]) {
+    let _ = writeln!(
+        out,
+        "| class | method | coverage, unflagged pairs | coverage, all pairs | flagged pairs | flags by reason (pairs) | model error found (logs) | by finding (logs) |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+    for run in runs {
+        let s = &run.summary;
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            run.class.name,
+            run.method.name(),
+            fraction(s.coverage),
+            fraction(s.coverage_all),
+            fraction(s.flagged),
+            counts(&s.flags),
+            if s.model_error.1 == 0 {
+                "not checked".to_owned()
+            } else {
+                fraction(s.model_error)
+            },
+            counts(&s.model_error_kinds),
+        );
+    }
+}
+
 /// The matrix as Markdown: the classes, then for the classes without mismatch and for
 /// the mismatch classes separately the summary with the targets, the accuracy per
 /// parameter, and flags, residuals and motion.
@@ -287,6 +333,8 @@ pub fn markdown(result: &MatrixResult, command: &str) -> String {
         coverage_table(&mut out, &runs);
         let _ = writeln!(out);
         flag_table(&mut out, &runs);
+        let _ = writeln!(out, "\nThe fit's checks ([`scara_identify::checks`]):\n");
+        checks_table(&mut out, &runs);
         let _ = writeln!(out);
     }
     let failures: Vec<String> = result
@@ -331,7 +379,7 @@ pub fn csv(result: &MatrixResult) -> String {
     let mut out = String::from(
         "class,method,robot,file,parameter,truth,estimate,std_error,ci95_low,ci95_high,covers,\
          relative_error,at_bound,flagged,reason,status,fit_seconds,rms1,rms2,rms_truth1,\
-         rms_truth2,sigma_floor\n",
+         rms_truth2,sigma_floor,model_error\n",
     );
     let num = |x: f64| format!("{x:.9e}");
     for run in &result.runs {
@@ -346,7 +394,7 @@ pub fn csv(result: &MatrixResult) -> String {
             let fit = match &log.fit {
                 Ok(f) => f,
                 Err(why) => {
-                    let _ = writeln!(out, "{head},,,,,,,,,,,,{},,,,,,", csv_field(why));
+                    let _ = writeln!(out, "{head},,,,,,,,,,,,{},,,,,,,", csv_field(why));
                     continue;
                 }
             };
@@ -354,6 +402,14 @@ pub fn csv(result: &MatrixResult) -> String {
                 Some(r) => (num(r[0]), num(r[1])),
                 None => (String::new(), String::new()),
             };
+            // The checks' findings by kind, `;`-separated; empty where they did not run.
+            let model_error = fit.model_error.as_ref().map_or(String::new(), |k| {
+                if k.is_empty() {
+                    "none".to_owned()
+                } else {
+                    k.join(";")
+                }
+            });
             for (k, p) in fit.parameters.iter().enumerate() {
                 let flag = flag_of(p);
                 let (truth, inside, rel) = match log.truth[k] {
@@ -366,7 +422,7 @@ pub fn csv(result: &MatrixResult) -> String {
                 };
                 let _ = writeln!(
                     out,
-                    "{head},{},{truth},{},{},{},{},{inside},{rel},{},{},{},{},{:.4},{},{},{t1},{t2},{}",
+                    "{head},{},{truth},{},{},{},{},{inside},{rel},{},{},{},{},{:.4},{},{},{t1},{t2},{},{model_error}",
                     p.name,
                     num(p.value),
                     num(p.std_error),

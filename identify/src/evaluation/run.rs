@@ -178,6 +178,7 @@ fn fit_outcome(
         rms_at_truth,
         floor,
         refine_iterations: None,
+        model_error: model_error_kinds(&report),
     };
     let refined = refine_too.then(|| {
         let refine_settings = RefineSettings {
@@ -189,6 +190,8 @@ fn fit_outcome(
         let seconds = separable_seconds + start.elapsed().as_secs_f64();
         result
             .map(|r| FitOutcome {
+                // The refinement runs outside `identify` here: its report has no checks.
+                model_error: model_error_kinds(&r),
                 status: r.status.name(),
                 refine_iterations: r.refinement.as_ref().map(|x| x.iterations),
                 seconds,
@@ -200,6 +203,18 @@ fn fit_outcome(
             .map_err(|e| e.to_string())
     });
     (Ok(separable), refined)
+}
+
+/// The kinds of the checks' findings of model error on `report`; `None` without checks.
+fn model_error_kinds(report: &crate::report::FitReport) -> Option<Vec<String>> {
+    let checks = report.checks.as_ref()?;
+    Some(
+        checks
+            .findings
+            .iter()
+            .map(|f| f.kind.name().to_owned())
+            .collect(),
+    )
 }
 
 fn job(class: &ClassSpec, robot: usize, settings: &MatrixSettings) -> JobResult {

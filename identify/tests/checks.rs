@@ -1,0 +1,158 @@
+//! The fit's checks on logs of the evaluation matrix (issue 8, items 3 and 4): a gentle log
+//! leaves the masses undetermined and says why; a log from a plant the model does not
+//! describe is found out, a log from one it does is not; a torque offset is fitted; the
+//! flags survive the fitted file.
+
+use scara_identify::checks::{CheckKind, CheckSettings, FlagKind};
+use scara_identify::evaluation::{generate, standard_classes, ClassSpec};
+use scara_identify::{fitted_params, fitted_toml, identify, undetermined, FitReport, FitSettings};
+use scara_models::{FittedParams, RobotParams};
+
+fn class(name: &str) -> ClassSpec {
+    standard_classes()
+        .into_iter()
+        .find(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no class {name}"))
+}
+
+fn fit(class_name: &str, robot: usize, settings: &FitSettings) -> FitReport {
+    let e = generate(&class(class_name), robot, 1).unwrap();
+    identify(
+        std::slice::from_ref(&e.log),
+        None,
+        &RobotParams::default(),
+        settings,
+        &|_, _| {},
+    )
+    .unwrap()
+    .report
+}
+
+/// The flag rules alone, without the twin and the halves.
+fn rules_only() -> FitSettings {
+    FitSettings {
+        checks: Some(CheckSettings {
+            twin: false,
+            halves: false,
+            ..CheckSettings::default()
+        }),
+        ..FitSettings::default()
+    }
+}
+
+#[test]
+fn a_gentle_log_flags_the_masses_for_too_little_excitation() {
+    // Reference accelerations ≤ 0.4 rad/s²: the masses are hardly seen.
+    let report = fit("mpd-gentle", 0, &rules_only());
+    for name in ["m1", "m2"] {
+        let p = report.parameter(name).unwrap();
+        assert!(!p.determined, "{name} = {} ± {}", p.value, p.std_error);
+        let reason = p.reason.as_deref().unwrap();
+        assert!(
+            FlagKind::of_reason(reason).contains(&FlagKind::Excitation),
+            "{name}: {reason}"
+        );
+    }
+    // The experiment for m2 is a faster excitation; m1 has none (it enters only
+    // through `a`, weakly) and the suggestion says so.
+    let m2 = report
+        .parameter("m2")
+        .unwrap()
+        .experiment
+        .as_deref()
+        .unwrap();
+    assert!(m2.contains("scara excite"), "{m2}");
+    let m1 = report
+        .parameter("m1")
+        .unwrap()
+        .experiment
+        .as_deref()
+        .unwrap();
+    assert!(m1.contains("CAD"), "{m1}");
+    // Not everything: the inertia of the end mass is determined.
+    assert!(report.parameter("m4").unwrap().determined);
+}
+
+#[test]
+fn model_error_is_found_on_the_printed_form_and_not_on_the_baseline() {
+    let settings = FitSettings::default();
+    let wrong = fit("x-printed-form", 0, &settings);
+    let checks = wrong.checks.as_ref().unwrap();
+    assert!(checks.model_error());
+    assert!(
+        checks
+            .findings
+            .iter()
+            .any(|f| f.kind == CheckKind::Residual),
+        "{:?}",
+        checks.findings
+    );
+    assert!(checks.scale_factor > 1.0);
+
+    let right = fit("baseline-synth", 0, &settings);
+    let checks = right.checks.as_ref().unwrap();
+    assert!(!checks.model_error(), "{:?}", checks.findings);
+    assert_eq!(checks.scale_factor, 1.0);
+}
+
+#[test]
+fn the_offset_option_recovers_a_known_torque_offset() {
+    let e = generate(&class("x-offset"), 0, 1).unwrap();
+    let settings = FitSettings {
+        offset: true,
+        checks: None,
+        ..FitSettings::default()
+    };
+    let report = identify(
+        std::slice::from_ref(&e.log),
+        None,
+        &RobotParams::default(),
+        &settings,
+        &|_, _| {},
+    )
+    .unwrap()
+    .report;
+    let o = report.offset.unwrap();
+    assert!(o.converged, "{o:?}");
+    eprintln!("offset {o:?}, true {:?}", e.offset);
+    for i in 0..2 {
+        let err = o.value[i] - e.offset[i];
+        // Within four standard errors, and within a tenth of the offset itself.
+        assert!(
+            err.abs() <= 4.0 * o.std_error[i] && err.abs() <= 0.1 * e.offset[i].abs(),
+            "joint {}: fitted {} ± {}, true {}",
+            i + 1,
+            o.value[i],
+            o.std_error[i],
+            e.offset[i]
+        );
+    }
+    // Without the option there is no offset in the report.
+    let plain = fit(
+        "x-offset",
+        0,
+        &FitSettings {
+            checks: None,
+            ..FitSettings::default()
+        },
+    );
+    assert!(plain.offset.is_none());
+}
+
+#[test]
+fn the_fitted_file_keeps_determined_and_reason() {
+    let report = fit("mpd-gentle", 0, &rules_only());
+    let flagged: Vec<(&str, String)> = report
+        .undetermined()
+        .map(|p| (p.name, p.reason.clone().unwrap()))
+        .collect();
+    assert!(!flagged.is_empty());
+    let text = fitted_toml(&fitted_params(&report)).unwrap();
+    let back: FittedParams = toml::from_str(&text).unwrap();
+    assert_eq!(undetermined(&back), flagged);
+    // A determined parameter carries no `determined` key at all.
+    let fit = back.fit.as_ref().unwrap();
+    let m4 = fit["m4"].as_table().unwrap();
+    assert!(m4.get("determined").is_none() && m4.get("reason").is_none());
+    assert!(m4.get("ci95").is_some() && m4.get("std_error").is_some());
+}
