@@ -86,10 +86,15 @@ fn fit_recovers_the_truth_with_honest_intervals() {
             if hit { "in" } else { "OUT" }
         );
     }
-    // The intervals cover the noise; the inverse-dynamics fit also leaves a model-error
-    // bias (stick–slip at reversals, which no filtered acceleration follows) that they do
-    // not cover: with the odd Gaussian form, on this log, about 3 % on fs1 and fv1 and
-    // 0.1–0.5 % on fc1, fc2 (8 of 13 covered). The masses must be covered.
+    // The statistical intervals cover the noise; the inverse-dynamics fit also leaves a
+    // bias (stick–slip at reversals, which no filtered acceleration follows), about 3 % on
+    // fs1 and fv1 on this log (8 of 13 covered without the checks). The checks widen each
+    // interval by the fit's error on a simulated twin of the log (13 of 13 covered, none
+    // flagged, when this was written). The masses must be covered.
+    let flagged: Vec<&str> = report.undetermined().map(|p| p.name).collect();
+    eprintln!(
+        "truth inside the 95 % interval for {inside} of 13; not determined: {flagged:?}{table}"
+    );
     assert!(
         inside >= 7,
         "truth inside the 95 % interval for only {inside} of 13:{table}"
