@@ -384,6 +384,8 @@ impl Dataset {
             let total = energy[i].iter().sum::<f64>().max(f64::MIN_POSITIVE);
             let n = self.n.max(1) as f64;
             RegimeShares {
+                dwells: episodes(&self.rest[i]),
+                reversals: episodes(&self.reversal[i]),
                 rest: (energy[i][0] / total, self.rest[i].len() as f64 / n),
                 reversal: (energy[i][1] / total, self.reversal[i].len() as f64 / n),
             }
@@ -1048,6 +1050,15 @@ pub struct RegimeShares {
     pub rest: (f64, f64),
     /// Near velocity reversals, outside the dwells.
     pub reversal: (f64, f64),
+    /// Number of dwells at rest (runs of consecutive rows at rest).
+    pub dwells: usize,
+    /// Number of runs of consecutive rows near reversals.
+    pub reversals: usize,
+}
+
+/// Runs of consecutive rows in `rows` (increasing).
+fn episodes(rows: &[u32]) -> usize {
+    rows.windows(2).filter(|w| w[1] != w[0] + 1).count() + usize::from(!rows.is_empty())
 }
 
 /// What a dwell at rest is: a joint held by friction, where the friction is whatever
@@ -1145,6 +1156,13 @@ pub struct TorqueComparison {
 mod tests {
     use super::*;
     use crate::synth::{standard_excitation, synthesize, SynthSettings};
+
+    #[test]
+    fn episodes_count_runs_of_consecutive_rows() {
+        assert_eq!(episodes(&[]), 0);
+        assert_eq!(episodes(&[4]), 1);
+        assert_eq!(episodes(&[1, 2, 3, 7, 8, 20]), 3);
+    }
 
     #[test]
     fn a_table_of_the_friction_columns_gives_the_sums_of_a_sweep() {

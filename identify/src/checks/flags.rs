@@ -32,6 +32,15 @@
 //!   shares varies by about 45 %; 2 is a little over two such deviations (a looser test
 //!   than the residual's, and a finding, not a flag).
 
+/// Fewest dwells at rest or reversals (in the log and its twin) for which the
+/// concentration test is made: the lower end of the 10 to 40 that the spread behind
+/// [`Thresholds::concentration_ratio`] assumes. With a handful of dwells the share of the
+/// residual energy in them is too noisy to compare. (Added after the first runs of the
+/// matrix with the checks, where dwells of joint 2 on 1 to 2 % of the samples of
+/// `baseline-synth` logs made this test fire on 5 of 10 logs without mismatch; see
+/// identify/BENCHMARKS.md.)
+pub const CONCENTRATION_EVENTS: usize = 10;
+
 /// The thresholds of the rules; see the module documentation for each.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Thresholds {

@@ -16,7 +16,8 @@
 //! 2. **The halves** of the log (the first and the second half of every log), fitted
 //!    separately: a z-score per parameter ([`flags::halves_z`]).
 //! 3. **The residual** of the log against the twin's, per joint, and its concentration at
-//!    rest and near reversals against the twin's ([`crate::dataset::RegimeShares`]).
+//!    rest and near reversals against the twin's ([`crate::dataset::RegimeShares`]), where
+//!    both have at least [`flags::CONCENTRATION_EVENTS`] dwells or reversals.
 //! 4. **The flag rules** ([`flags`]) on each parameter: at a bound, too little excitation,
 //!    a correlation near ±1, the method's error on the twin, disagreeing halves.
 //!
@@ -400,12 +401,24 @@ pub fn check(
         }
         for i in 0..2 {
             let (real, twin) = (&checks.regimes[i], &tw.regimes[i]);
-            for (name, r, w) in [
-                ("at rest", real.rest, twin.rest),
-                ("near velocity reversals", real.reversal, twin.reversal),
+            for (name, r, w, events) in [
+                (
+                    "at rest",
+                    real.rest,
+                    twin.rest,
+                    real.dwells.min(twin.dwells),
+                ),
+                (
+                    "near velocity reversals",
+                    real.reversal,
+                    twin.reversal,
+                    real.reversals.min(twin.reversals),
+                ),
             ] {
                 let concentrated = r.0 > r.1;
-                if concentrated && r.0 > t.concentration_ratio * w.0 {
+                // The threshold's spread assumes at least this many dwells or reversals.
+                let enough = events >= flags::CONCENTRATION_EVENTS;
+                if enough && concentrated && r.0 > t.concentration_ratio * w.0 {
                     checks.findings.push(Finding {
                         kind: CheckKind::Concentration,
                         message: format!(
