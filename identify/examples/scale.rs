@@ -45,7 +45,12 @@ fn fit(path: &Path, reference: bool) {
         std::slice::from_ref(&log),
         None,
         &RobotParams::default(),
-        &FitSettings::default(),
+        // The fit alone, as the scale figures in BENCHMARKS.md were measured: the checks
+        // (a simulated twin and three more fits) are not part of them.
+        &FitSettings {
+            checks: None,
+            ..FitSettings::default()
+        },
         &|_, _| {},
     )
     .expect("the fit runs");
