@@ -39,6 +39,13 @@ fn main() -> Result<(), IdentifyError> {
             "--threads" => settings.threads = parse("--threads", args.next())?,
             "--out" => out = Some(parse("--out", args.next())?),
             "--no-refine" => settings.refine = false,
+            "--no-shooting" => settings.shooting = None,
+            "--window" => {
+                let w: f64 = parse("--window", args.next())?;
+                if let Some(s) = settings.shooting.as_mut() {
+                    s.window = w;
+                }
+            }
             "--classes" => {
                 let list: String = parse("--classes", args.next())?;
                 let all = standard_classes();

@@ -22,6 +22,7 @@ use crate::refine::{refine, RefineSettings};
 use crate::regressor::NonlinearParams;
 use crate::report::{FitReport, FitStatus};
 use crate::search::{default_starts, multi_start, OuterSearch};
+use crate::shooting::{refine_by_shooting, ShootingSettings};
 
 /// Settings of the preprocessing, the search and the statistics.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,6 +75,11 @@ pub struct FitSettings {
     /// so the motion around `t_k` answers to `(τ_{k−1} + τ_k)/2`, not to `τ_k`; without
     /// this half-sample shift the masses come out biased by several per cent.
     pub zero_order_hold: bool,
+    /// Refine the separable estimate by multiple shooting ([`mod@crate::shooting`]) with
+    /// these settings: output error on any log, without controller or reference. `None`
+    /// (the default) stops at the separable fit; at most one of this and
+    /// [`FitSettings::refine`].
+    pub shooting: Option<ShootingSettings>,
 }
 
 impl Default for FitSettings {
@@ -96,6 +102,7 @@ impl Default for FitSettings {
             huber_k: 1.345,
             refine: None,
             zero_order_hold: true,
+            shooting: None,
         }
     }
 }
@@ -161,6 +168,12 @@ impl FitSettings {
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
             return Err(IdentifyError::setting("tolerance", "must be positive"));
         }
+        if self.refine.is_some() && self.shooting.is_some() {
+            return Err(IdentifyError::setting(
+                "refine",
+                "either the closed-loop refinement or multiple shooting, not both",
+            ));
+        }
         Ok(())
     }
 }
@@ -210,6 +223,7 @@ pub fn fit_with_progress(
         evaluations: evaluations.load(Ordering::Relaxed),
         runs: outcome.runs,
         refinement: None,
+        shooting: None,
     }
 }
 
@@ -244,6 +258,10 @@ pub fn identify(
     let mut report = fit_with_progress(&mut data, settings, progress);
     if let Some(r) = &settings.refine {
         report = refine(logs, robot, &report, r, progress)?;
+        report.rms = data.residual_rms(&report.estimate);
+    }
+    if let Some(s) = &settings.shooting {
+        report = refine_by_shooting(logs, robot, &report, s, settings, progress)?;
         report.rms = data.residual_rms(&report.estimate);
     }
     report.validation_rms = held_out.as_ref().map(|v| v.residual_rms(&report.estimate));

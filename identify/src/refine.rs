@@ -315,7 +315,9 @@ struct OutputError<'a> {
     expected: usize,
 }
 
-fn to_u(e: &Estimate) -> Vec<f64> {
+/// The search vector of an estimate: its values in report order, each through its
+/// transform ([`crate::params::Transform`]).
+pub(crate) fn to_u(e: &Estimate) -> Vec<f64> {
     PARAMETERS
         .iter()
         .zip(e.values())
@@ -323,7 +325,8 @@ fn to_u(e: &Estimate) -> Vec<f64> {
         .collect()
 }
 
-fn from_u(u: &[f64]) -> Estimate {
+/// The estimate of a search vector ([`to_u`]).
+pub(crate) fn from_u(u: &[f64]) -> Estimate {
     let mut values = [0.0; NP];
     for ((v, p), x) in values.iter_mut().zip(&PARAMETERS).zip(u) {
         *v = p.transform.inverse(*x);

@@ -7,6 +7,7 @@ use scara_models::GaussianForm;
 use crate::params::{Estimate, Parameter, ParameterSpec};
 use crate::refine::Refinement;
 use crate::search::SearchRun;
+use crate::shooting::ShootingRefinement;
 
 /// How the fit ended. Not converging is a status of the result, not an error.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,6 +106,9 @@ pub struct FitReport {
     /// The output-error refinement, if one was run: then the estimate, parameters and
     /// correlations above are the refinement's, and this holds what it started from.
     pub refinement: Option<Refinement>,
+    /// The multiple-shooting refinement, if one was run: then the estimate, parameters
+    /// and correlations above are its, and this holds what it started from and did.
+    pub shooting: Option<ShootingRefinement>,
 }
 
 impl FitReport {

@@ -126,6 +126,60 @@ pub fn overlapping_batch_means(
     meat
 }
 
+/// A cluster-robust covariance and how it was formed ([`cluster_jackknife`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClusterCovariance {
+    /// The covariance of the estimates.
+    pub covariance: DMatrix<f64>,
+    /// Clusters without which the rest do not determine the estimate (`H − H_g`
+    /// singular), so that their leave-one-out term is undefined: their term is the plain
+    /// `H⁻¹ g` scaled by `G/(G − 1)` instead.
+    pub unadjusted: usize,
+}
+
+/// Cluster-robust covariance with the jackknife small-sample correction (CR3: MacKinnon &
+/// White 1985; Bell & McCaffrey 2002) for a least-squares estimate whose residuals are
+/// independent between clusters and arbitrarily correlated within one.
+///
+/// `parts[g] = J_gᵀ J_g` and `scores[g] = J_gᵀ r_g` are cluster `g`'s share of the
+/// Gauss–Newton matrix `H = Σ_g J_gᵀ J_g` and of the score at the estimate. The estimate
+/// without cluster `g` differs by `−(H − H_g)⁻¹ g_g` to first order (exactly, for a
+/// linear model), and the covariance is `(G − 1)/G Σ_g (H − H_g)⁻¹ g_g g_gᵀ (H − H_g)⁻¹`:
+/// the sandwich `H⁻¹ (Σ_g g_g g_gᵀ) H⁻¹` with each score inflated by its cluster's
+/// leverage, which the plain sandwich lacks (residuals at the estimate are smaller than
+/// the errors, most so in clusters that pull the estimate). `None` if `H` is singular.
+pub fn cluster_jackknife(
+    parts: &[DMatrix<f64>],
+    scores: &[DVector<f64>],
+) -> Option<ClusterCovariance> {
+    let clusters = parts.len();
+    let np = parts.first()?.nrows();
+    if clusters < 2 || scores.len() != clusters {
+        return None;
+    }
+    let h = parts
+        .iter()
+        .fold(DMatrix::<f64>::zeros(np, np), |acc, p| acc + p);
+    let h_inv = scaled_cholesky_inverse(&h)?;
+    let g = clusters as f64;
+    let mut sum = DMatrix::<f64>::zeros(np, np);
+    let mut unadjusted = 0;
+    for (part, score) in parts.iter().zip(scores) {
+        let shift = match scaled_cholesky_inverse(&(&h - part)) {
+            Some(inv) => inv * score,
+            None => {
+                unadjusted += 1;
+                &h_inv * score * (g / (g - 1.0))
+            }
+        };
+        sum.ger(1.0, &shift, &shift, 1.0);
+    }
+    Some(ClusterCovariance {
+        covariance: sum * ((g - 1.0) / g),
+        unadjusted,
+    })
+}
+
 /// Standard errors: the square roots of the covariance's diagonal; infinite without one.
 pub fn standard_errors(cov: Option<&DMatrix<f64>>, np: usize) -> Vec<f64> {
     (0..np)
@@ -179,5 +233,75 @@ mod tests {
     fn batch_means_of_independent_blocks_is_their_sum_of_squares_corrected() {
         let scores = DMatrix::from_row_slice(1, 4, &[1.0, -1.0, 2.0, 0.0]);
         assert!((batch_means(&scores)[(0, 0)] - 6.0 * 4.0 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_cluster_jackknife_is_the_leave_one_cluster_out_jackknife_of_a_linear_fit() {
+        // y = 1 + 2 x + e in 6 clusters of 5 points, e correlated within a cluster.
+        let mut rng = 12345u64;
+        let mut next = || {
+            rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let clusters: Vec<Vec<(f64, f64)>> = (0..6)
+            .map(|c| {
+                let shared = next();
+                (0..5)
+                    .map(|k| {
+                        let x = c as f64 + 0.3 * k as f64 + next();
+                        (x, 1.0 + 2.0 * x + shared + 0.2 * next())
+                    })
+                    .collect()
+            })
+            .collect();
+        let fit = |data: &[&Vec<(f64, f64)>]| -> DVector<f64> {
+            let mut h = DMatrix::<f64>::zeros(2, 2);
+            let mut b = DVector::<f64>::zeros(2);
+            for (x, y) in data.iter().flat_map(|c| c.iter()) {
+                let row = DVector::from_row_slice(&[1.0, *x]);
+                h += &row * row.transpose();
+                b += &row * *y;
+            }
+            h.cholesky().unwrap().solve(&b)
+        };
+        let all: Vec<&Vec<(f64, f64)>> = clusters.iter().collect();
+        let theta = fit(&all);
+        let (mut parts, mut scores) = (Vec::new(), Vec::new());
+        for c in &clusters {
+            let mut h = DMatrix::<f64>::zeros(2, 2);
+            let mut g = DVector::<f64>::zeros(2);
+            for (x, y) in c {
+                let row = DVector::from_row_slice(&[1.0, *x]);
+                h += &row * row.transpose();
+                g += &row * (y - theta[0] - theta[1] * x);
+            }
+            parts.push(h);
+            scores.push(g);
+        }
+        let got = cluster_jackknife(&parts, &scores).unwrap();
+        assert_eq!(got.unadjusted, 0);
+        // The jackknife by refitting without each cluster.
+        let mut want = DMatrix::<f64>::zeros(2, 2);
+        for k in 0..clusters.len() {
+            let rest: Vec<&Vec<(f64, f64)>> = clusters
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != k)
+                .map(|(_, c)| c)
+                .collect();
+            let d = fit(&rest) - &theta;
+            want += &d * d.transpose();
+        }
+        want *= 5.0 / 6.0;
+        for (a, b) in got.covariance.iter().zip(want.iter()) {
+            assert!((a - b).abs() < 1e-10 * want.amax(), "{}\n{want}", got.covariance);
+        }
+        // It is larger than the plain cluster sandwich, which ignores the leverage.
+        let h: DMatrix<f64> = parts.iter().sum();
+        let meat = scores
+            .iter()
+            .fold(DMatrix::<f64>::zeros(2, 2), |m, g| m + g * g.transpose());
+        let plain = sandwich(&h, &meat).unwrap();
+        assert!(got.covariance[(1, 1)] > plain[(1, 1)]);
     }
 }

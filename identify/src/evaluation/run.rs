@@ -12,6 +12,7 @@ use crate::error::IdentifyError;
 use crate::fit::{identify, FitSettings, Identification};
 use crate::params::Estimate;
 use crate::refine::{refine, RefineSettings};
+use crate::shooting::{refine_by_shooting, ShootingSettings};
 
 /// Which fit a row of the matrix reports.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -21,6 +22,10 @@ pub enum Method {
     /// The separable fit refined by output error (`--refine`), with the experiment's
     /// controller and gains.
     Refined,
+    /// The separable fit refined by multiple shooting (`--refine`): the plant driven by
+    /// the logged torques over short windows; needs no controller or reference, so it
+    /// runs on every class.
+    Shooting,
 }
 
 impl Method {
@@ -29,6 +34,7 @@ impl Method {
         match self {
             Method::Separable => "separable",
             Method::Refined => "refined",
+            Method::Shooting => "shooting",
         }
     }
 }
@@ -50,6 +56,9 @@ pub struct MatrixSettings {
     pub fit: FitSettings,
     /// Settings of the refinement; its controller is replaced by each class's.
     pub refine_settings: RefineSettings,
+    /// Settings of the multiple-shooting refinement, run on every class; `None` leaves it
+    /// out.
+    pub shooting: Option<ShootingSettings>,
     /// Logs fitted at once (rayon threads).
     pub threads: usize,
 }
@@ -69,6 +78,7 @@ impl Default for MatrixSettings {
                 threads: 1,
                 ..RefineSettings::default()
             },
+            shooting: Some(ShootingSettings::default()),
             threads: 2,
         }
     }
@@ -121,7 +131,7 @@ pub struct MatrixResult {
     pub robots: usize,
     /// The seed.
     pub seed: u64,
-    /// Rows, class by class in the settings' order, the separable row before the refined.
+    /// Rows, class by class in the settings' order: separable, refined, shooting.
     pub runs: Vec<ClassRun>,
     /// Wall time of the whole run (s).
     pub seconds: f64,
@@ -131,18 +141,23 @@ pub struct MatrixResult {
 struct JobResult {
     separable: LogOutcome,
     refined: Option<LogOutcome>,
+    shooting: Option<LogOutcome>,
     peaks: Option<super::classes::MotionPeaks>,
 }
+
+/// The separable, refined and shooting outcomes of one log.
+type Outcomes = (
+    Result<FitOutcome, String>,
+    Option<Result<FitOutcome, String>>,
+    Option<Result<FitOutcome, String>>,
+);
 
 fn fit_outcome(
     experiment: &Experiment,
     truth: &[Option<f64>; crate::params::NP],
     settings: &MatrixSettings,
     refine_too: bool,
-) -> (
-    Result<FitOutcome, String>,
-    Option<Result<FitOutcome, String>>,
-) {
+) -> Outcomes {
     let robot = RobotParams::default();
     let logs = std::slice::from_ref(&experiment.log);
     let floor = match noise_floor(
@@ -151,7 +166,14 @@ fn fit_outcome(
         &settings.fit,
     ) {
         Ok(f) => f,
-        Err(e) => return (Err(e.to_string()), None),
+        Err(e) => {
+            let why = || Err(format!("no noise floor: {e}"));
+            return (
+                Err(e.to_string()),
+                refine_too.then(why),
+                settings.shooting.as_ref().map(|_| why()),
+            );
+        }
     };
     let start = Instant::now();
     let fitted = identify(logs, None, &robot, &settings.fit, &|_, _| {});
@@ -159,8 +181,12 @@ fn fit_outcome(
     let (report, data) = match fitted {
         Ok(Identification { report, data, .. }) => (report, data),
         Err(e) => {
-            let refined = refine_too.then(|| Err(format!("no separable fit: {e}")));
-            return (Err(e.to_string()), refined);
+            let why = || Err(format!("no separable fit: {e}"));
+            return (
+                Err(e.to_string()),
+                refine_too.then(why),
+                settings.shooting.as_ref().map(|_| why()),
+            );
         }
     };
     // The residual at the truth through the same preprocessing, where the truth is
@@ -199,7 +225,23 @@ fn fit_outcome(
             })
             .map_err(|e| e.to_string())
     });
-    (Ok(separable), refined)
+    let shooting = settings.shooting.as_ref().map(|s| {
+        let start = Instant::now();
+        let result = refine_by_shooting(logs, &robot, &report, s, &settings.fit, &|_, _| {});
+        let seconds = separable_seconds + start.elapsed().as_secs_f64();
+        result
+            .map(|r| FitOutcome {
+                status: r.status.name(),
+                refine_iterations: r.shooting.as_ref().map(|x| x.iterations),
+                seconds,
+                rms: data.residual_rms(&r.estimate),
+                parameters: r.parameters,
+                rms_at_truth,
+                floor,
+            })
+            .map_err(|e| e.to_string())
+    });
+    (Ok(separable), refined, shooting)
 }
 
 fn job(class: &ClassSpec, robot: usize, settings: &MatrixSettings) -> JobResult {
@@ -216,13 +258,14 @@ fn job(class: &ClassSpec, robot: usize, settings: &MatrixSettings) -> JobResult 
             let why = format!("log not written: {e}");
             return JobResult {
                 separable: outcome(why.clone()),
-                refined: refine_too.then(|| outcome(why)),
+                refined: refine_too.then(|| outcome(why.clone())),
+                shooting: settings.shooting.as_ref().map(|_| outcome(why)),
                 peaks: None,
             };
         }
     };
     let truth = true_values(&experiment.truth, &class.mismatch);
-    let (separable, refined) = fit_outcome(&experiment, &truth, settings, refine_too);
+    let (separable, refined, shooting) = fit_outcome(&experiment, &truth, settings, refine_too);
     let outcome = |fit| LogOutcome {
         robot,
         file: experiment.log.file.clone(),
@@ -232,6 +275,7 @@ fn job(class: &ClassSpec, robot: usize, settings: &MatrixSettings) -> JobResult 
     JobResult {
         separable: outcome(separable),
         refined: refined.map(outcome),
+        shooting: shooting.map(outcome),
         peaks: Some(experiment.peaks),
     }
 }
@@ -297,6 +341,16 @@ pub fn run_matrix(
                 method: Method::Refined,
                 summary: summarise(&refined),
                 logs: refined,
+                peaks,
+            });
+        }
+        if settings.shooting.is_some() {
+            let shot: Vec<LogOutcome> = of_class.iter().filter_map(|j| j.shooting.clone()).collect();
+            runs.push(ClassRun {
+                class: *class,
+                method: Method::Shooting,
+                summary: summarise(&shot),
+                logs: shot,
                 peaks,
             });
         }
