@@ -1,5 +1,13 @@
 //! `scara`: simulate the SCARA arm under the paper's controllers and reproduce its study.
 
+/// `println!` for the program's output, except that a closed pipe (`scara … | head`) ends
+/// the program quietly instead of with a panic.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::say_line(format_args!($($arg)*))
+    };
+}
+
 mod demo;
 mod fmu_cmd;
 mod identify_cmd;
@@ -13,6 +21,7 @@ mod simulate;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use scara_models::one_line;
 
 /// Simulation, reproduction and tooling for the SCARA robot of "A Novel Practical Robust
 /// Control Inheriting PID for SCARA Robot".
@@ -93,8 +102,15 @@ fn usage_error(e: clap::Error) -> ExitCode {
     ExitCode::from(2)
 }
 
-fn one_line(s: &str) -> String {
-    s.split_whitespace().collect::<Vec<_>>().join(" ")
+/// Write one line to standard output; exit with success when the reader has gone.
+pub(crate) fn say_line(args: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{args}") {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+    }
 }
 
 /// An error and its causes on one line, each said once: a cause whose text the message
