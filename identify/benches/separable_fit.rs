@@ -1,13 +1,13 @@
 //! The separable fit of a 20 s, 1 kHz two-joint log (about 40 000 residuals), from the
 //! synthetic log to the report with statistics, with the outer search by
 //! Levenberg–Marquardt (the default) and by Nelder–Mead (the earlier method, for the
-//! ratio in the same run), and the output-error refinement. Targets (issue 4): under
-//! 0.2 s and under 5 s.
+//! ratio in the same run), the output-error refinement in closed loop and by multiple
+//! shooting. Targets (issue 4, issue 8 item 5): under 0.2 s, under 5 s, under 5 s.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use scara_identify::{
-    fit, refine, standard_excitation, synthesize, Dataset, FitSettings, RefineSettings,
-    SynthSettings,
+    fit, refine, refine_by_shooting, standard_excitation, synthesize, Dataset, FitSettings,
+    RefineSettings, ShootingSettings, SynthSettings,
 };
 use scara_models::RobotParams;
 
@@ -69,6 +69,20 @@ fn separable_fit(c: &mut Criterion) {
             },
         );
     }
+    // Multiple shooting from the same separable estimate: no controller, no reference.
+    group.bench_function("multiple-shooting refinement, 20 s at 1 kHz", |b| {
+        b.iter(|| {
+            refine_by_shooting(
+                std::slice::from_ref(&log),
+                &robot,
+                &start,
+                &ShootingSettings::default(),
+                &settings,
+                &|_, _| {},
+            )
+            .expect("refinement runs")
+        })
+    });
     group.finish();
 }
 

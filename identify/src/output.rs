@@ -55,6 +55,38 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
         t.insert("separable".into(), Value::Table(sep));
         fit.insert("refinement".into(), Value::Table(t));
     }
+    if let Some(r) = &report.shooting {
+        fit.insert(
+            "method".into(),
+            Value::String(
+                "separable least squares on parallel-filtered inverse dynamics, refined by \
+                 multiple shooting (the plant driven by the logged torques over short windows, \
+                 fitted to the logged angles); 95 % intervals from a cluster-robust (jackknife) \
+                 sandwich over the windows"
+                    .into(),
+            ),
+        );
+        let mut t = Table::new();
+        t.insert("status".into(), Value::String(r.status.name()));
+        t.insert("rounds".into(), Value::Integer(r.rounds as i64));
+        t.insert("iterations".into(), Value::Integer(r.iterations as i64));
+        t.insert("simulations".into(), Value::Integer(r.simulations as i64));
+        t.insert("windows".into(), Value::Integer(r.windows as i64));
+        t.insert(
+            "down_weighted".into(),
+            Value::Integer(r.down_weighted as i64),
+        );
+        t.insert("dropped".into(), Value::Integer(r.dropped as i64));
+        t.insert("assumptions".into(), Value::String(r.assumptions.clone()));
+        t.insert("rms_angle_start".into(), floats(&r.rms_angle.0));
+        t.insert("rms_angle".into(), floats(&r.rms_angle.1));
+        let mut sep = Table::new();
+        for (n, v) in PARAM_NAMES.iter().zip(r.separable.values()) {
+            sep.insert((*n).into(), Value::Float(v));
+        }
+        t.insert("separable".into(), Value::Table(sep));
+        fit.insert("shooting".into(), Value::Table(t));
+    }
     fit.insert("residuals".into(), Value::Integer(report.residuals as i64));
     fit.insert(
         "evaluations".into(),

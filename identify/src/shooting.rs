@@ -25,10 +25,19 @@
 //!   known and shorter than the log's ([`ShootingSettings::control_period`]), the updates
 //!   it made between logged samples are interpolated linearly between the logged torques.
 //! - **Weights.** Per joint, the residual's scale is the median over windows of the
-//!   window's RMS projected residual (the encoder's resolution and the integrated torque
-//!   noise, as the log shows them). Windows whose simulation departs from the log beyond
-//!   a robust threshold (a stick–slip bifurcation the simulation takes and the arm did not)
-//!   are down-weighted by a Huber weight on the window's RMS, recomputed each round.
+//!   window's RMS projected residual at the start (the encoder's resolution and the
+//!   integrated torque noise, as the log shows them). Windows whose simulation departs
+//!   from the log beyond a robust threshold (a stick–slip bifurcation the simulation takes
+//!   and the arm did not) are down-weighted by their RMS: Huber's weight in the first
+//!   round, Hampel's redescending one after, recomputed each round. No window may decide
+//!   more than a quarter of a parameter combination alone: each window's leverage in the
+//!   Gauss–Newton matrix is capped ([`leverage_caps`], bounded-influence weights), from
+//!   each round's Jacobian and again at the end point's, where the covariance is formed.
+//!   (An earlier draft also weighted each window by its simulated response to torque
+//!   noise of the level the log's second differences show; on the baseline class those
+//!   responses came out about ten times the windows' actual residuals at the truth,
+//!   because the controller's own torque changes inflate that noise estimate, and the
+//!   weights threw away most windows' information. It was removed.)
 //! - **Search.** Levenberg–Marquardt ([`crate::lm`]) on the 13 parameters (`ln ωs` for
 //!   `ωs`), from the separable estimate, forward-difference Jacobian, windows simulated in
 //!   parallel (rayon).
@@ -41,9 +50,6 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 use nalgebra::{DMatrix, DVector, Vector2};
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use scara_models::sim::integrate;
 use scara_models::{FrictionModel, MassUncertainty, Plant, RobotParams, SignFunction, State};
@@ -180,9 +186,6 @@ pub struct ShootingRefinement {
     pub window: f64,
     /// Windows fitted.
     pub windows: usize,
-    /// Windows whose simulation amplifies torque noise more than the typical window's
-    /// residual (noise weight below one half) at the end.
-    pub noise_weighted: usize,
     /// Windows with a Huber factor below 1 at the end.
     pub down_weighted: usize,
     /// Windows left out because the plant could not be simulated over them at the start.
@@ -209,10 +212,6 @@ struct ShotLog {
     h: f64,
     /// Estimated state at each sample: filtered angle, velocity, filtered acceleration.
     state: Vec<State>,
-    /// Robust estimate of the white noise on each joint's logged torque (N·m), from the
-    /// second differences (`1.4826 · median |Δ²τ| / √6`); the controller's own fast
-    /// torque changes make it an upper bound.
-    noise: [f64; 2],
 }
 
 impl ShotLog {
@@ -263,13 +262,6 @@ impl ShotLog {
                 q_f[0][k], q_f[1][k], v[0][k], v[1][k], af[0], af[1],
             ]));
         }
-        let noise = [0, 1].map(|i| {
-            let t = &log.tau[i];
-            let mut d2: Vec<f64> = (1..n.saturating_sub(1))
-                .map(|k| (t[k + 1] - 2.0 * t[k] + t[k - 1]).abs())
-                .collect();
-            1.4826 * median(&mut d2) / 6f64.sqrt()
-        });
         Ok(Self {
             q: (0..n).map(|k| [log.q[0][k], log.q[1][k]]).collect(),
             tau: (0..n).map(|k| [log.tau[0][k], log.tau[1][k]]).collect(),
@@ -277,7 +269,6 @@ impl ShotLog {
             steps,
             h: hold / steps as f64,
             state,
-            noise,
         })
     }
 
@@ -294,7 +285,11 @@ impl ShotLog {
             .map(|i| {
                 let (v, a) = (x[2 + i], x[4 + i]);
                 let vi = a.abs() * ws * dc;
-                let g = if vi > 0.0 { (-(v / vi).powi(2)).exp() } else { 0.0 };
+                let g = if vi > 0.0 {
+                    (-(v / vi).powi(2)).exp()
+                } else {
+                    0.0
+                };
                 g * (1.0 - (-(a / ACCEL_SIGN_SCALE).powi(2)).exp())
             })
             .fold(0.0, f64::max)
@@ -348,11 +343,8 @@ struct Frozen {
     /// columns, `kept[j]` the offset that column `j` of `Q` stands for.
     r: Vec<Vec<f64>>,
     kept: Vec<usize>,
-    /// Weight of the window's residuals: `noise_weight · huber`.
+    /// Weight of the window's residuals: `huber · leverage`.
     weight: f64,
-    /// `1/(1 + p²)`, `p` the window's RMS response to a torque perturbation of the log's
-    /// noise level in units of the residual scale.
-    noise_weight: f64,
     /// The Huber (or Hampel) factor on the window's standardised RMS residual.
     huber: f64,
     /// The factor that bounds the window's leverage ([`leverage_caps`]).
@@ -367,7 +359,6 @@ impl Frozen {
             r: Vec::new(),
             kept: Vec::new(),
             weight: 1.0,
-            noise_weight: 1.0,
             huber: 1.0,
             leverage: 1.0,
         }
@@ -453,9 +444,6 @@ struct Linearised {
     sensitivity: Vec<Vec<f64>>,
     /// The offsets the error is at.
     z: [f64; NZ],
-    /// Unscaled RMS change of the window's angles under torque perturbations of the
-    /// log's noise level, per joint (rad).
-    noise_response: [f64; 2],
 }
 
 /// The windows of a set of logs, their simulation and their frozen projections: the
@@ -474,9 +462,6 @@ struct Shooting<'a> {
     progress: Progress<'a>,
     expected: usize,
 }
-
-/// Torque perturbations of the noise test per window.
-const PERTURBATIONS: usize = 2;
 
 impl Shooting<'_> {
     fn plant(&self, u: &[f64]) -> Option<Plant> {
@@ -533,18 +518,17 @@ impl Shooting<'_> {
     }
 
     /// Each window at `u`: its error at its offsets, their sensitivity, the offsets
-    /// moved to their least-squares values (Gauss–Newton with backtracking), and its
-    /// response to torque noise; `None` for windows that could not be simulated.
+    /// moved to their least-squares values (Gauss–Newton with backtracking); `None` for
+    /// windows that could not be simulated.
     fn linearise(&self, u: &[f64]) -> Vec<Option<Linearised>> {
         let Some(plant) = self.plant(u) else {
             return (0..self.windows.len()).map(|_| None).collect();
         };
-        self.count(1 + NZ + 1 + PERTURBATIONS);
+        self.count(1 + NZ + 1);
         self.windows
             .par_iter()
             .zip(&self.frozen)
-            .enumerate()
-            .map(|(index, (w, f))| {
+            .map(|(w, f)| {
                 let base = self.window_error(&plant, w, &f.z, None)?;
                 let mut cols: Vec<Vec<f64>> = Vec::with_capacity(NZ);
                 for k in 0..NZ {
@@ -589,31 +573,10 @@ impl Shooting<'_> {
                     }
                     step *= 0.5;
                 }
-                // The torque noise the window's simulation amplifies: its response to
-                // perturbations of the log's noise level (seeded by the window).
-                let mut response = [0.0; 2];
-                for p in 0..PERTURBATIONS {
-                    let mut rng = ChaCha8Rng::seed_from_u64((index * PERTURBATIONS + p) as u64);
-                    let noise = self.logs[w.log].noise;
-                    let delta: Vec<[f64; 2]> = (0..w.len)
-                        .map(|_| {
-                            let a: f64 = rng.sample(StandardNormal);
-                            let b: f64 = rng.sample(StandardNormal);
-                            [noise[0] * a, noise[1] * b]
-                        })
-                        .collect();
-                    let e = self.window_error(&plant, w, &z, Some(&delta))?;
-                    let d: Vec<f64> = e.iter().zip(&error).map(|(a, b)| a - b).collect();
-                    let rms = joint_rms(&d);
-                    for i in 0..2 {
-                        response[i] += rms[i] * rms[i] / PERTURBATIONS as f64;
-                    }
-                }
                 Some(Linearised {
                     error,
                     sensitivity: cols,
                     z,
-                    noise_response: response.map(f64::sqrt),
                 })
             })
             .collect()
@@ -664,23 +627,20 @@ impl Shooting<'_> {
                 median(&mut v).max(1e-12)
             });
         }
-        let scale = self.scale;
         let frozen: Vec<(Frozen, f64)> = lin
             .par_iter()
             .map(|l| {
-                let cols: Vec<Vec<f64>> =
-                    l.sensitivity.iter().map(|c| self.scaled(c.clone())).collect();
+                let cols: Vec<Vec<f64>> = l
+                    .sensitivity
+                    .iter()
+                    .map(|c| self.scaled(c.clone()))
+                    .collect();
                 let (q, r, kept) = orthonormal_basis(&cols);
-                let p2 = (0..2)
-                    .map(|i| (l.noise_response[i] / scale[i]).powi(2))
-                    .sum::<f64>()
-                    / 2.0;
                 let f = Frozen {
                     z: l.z,
                     q,
                     r,
                     kept,
-                    noise_weight: 1.0 / (1.0 + p2),
                     ..Frozen::new()
                 };
                 let mut p = self.scaled(l.error.clone());
@@ -691,10 +651,7 @@ impl Shooting<'_> {
             .collect();
         // Robust weights by window on the RMS residual in units of the window's expected
         // level: Huber, or Hampel's three-part redescending weights.
-        let standardised: Vec<f64> = frozen
-            .iter()
-            .map(|(f, rms)| rms * f.noise_weight.sqrt())
-            .collect();
+        let standardised: Vec<f64> = frozen.iter().map(|(_, rms)| *rms).collect();
         let a = huber_k * median(&mut standardised.clone()).max(f64::MIN_POSITIVE);
         let (b, c) = (HAMPEL_B * a, HAMPEL_C * a);
         let old: Vec<f64> = self.frozen.iter().map(|f| f.weight).collect();
@@ -711,7 +668,7 @@ impl Shooting<'_> {
                 } else {
                     0.0
                 };
-                f.weight = f.noise_weight * f.huber;
+                f.weight = f.huber;
                 f
             })
             .collect();
@@ -724,7 +681,10 @@ impl Shooting<'_> {
                 .map(|(h, w)| if *w > 0.0 { h / *w } else { h * 0.0 })
                 .collect();
             let base: Vec<f64> = frozen.iter().map(|f| f.weight).collect();
-            for (f, cap) in frozen.iter_mut().zip(leverage_caps(&unweighted, &base, LEVERAGE_CAP)) {
+            for (f, cap) in frozen
+                .iter_mut()
+                .zip(leverage_caps(&unweighted, &base, LEVERAGE_CAP))
+            {
                 f.leverage = cap;
                 f.weight *= cap;
             }
@@ -810,7 +770,9 @@ fn leverage_caps(information: &[DMatrix<f64>], base: &[f64], cap: f64) -> Vec<f6
         let h = information
             .iter()
             .zip(base.iter().zip(&f))
-            .fold(DMatrix::<f64>::zeros(np, np), |acc, (i, (b, f))| acc + i * (b * f));
+            .fold(DMatrix::<f64>::zeros(np, np), |acc, (i, (b, f))| {
+                acc + i * (b * f)
+            });
         let Some(inv) = stats::scaled_cholesky_inverse(&h) else {
             return f;
         };
@@ -900,10 +862,7 @@ fn cut_windows(
         let best = |from: usize, to: usize, nominal: usize| -> usize {
             (from..to.max(from + 1))
                 .min_by(|&a, &b| {
-                    let (ba, bb) = (
-                        log.start_badness(a, ws, dc),
-                        log.start_badness(b, ws, dc),
-                    );
+                    let (ba, bb) = (log.start_badness(a, ws, dc), log.start_badness(b, ws, dc));
                     ba.total_cmp(&bb)
                         .then(a.abs_diff(nominal).cmp(&b.abs_diff(nominal)))
                 })
@@ -973,7 +932,7 @@ pub fn refine_by_shooting(
         ));
     }
     let simulations = AtomicUsize::new(0);
-    let per_round = (2 + NZ + PERTURBATIONS) + settings.iterations as usize * (NP + 2);
+    let per_round = (2 + NZ) + settings.iterations as usize * (NP + 2);
     let mut problem = Shooting {
         frozen: vec![Frozen::new(); windows.len()],
         logs: shot,
@@ -1021,7 +980,6 @@ pub fn refine_by_shooting(
         })
     };
     let rms_start = problem.freeze(&lin, settings.huber_k, true, false, None);
-    debug_windows(&problem, &lin, "start");
     let mut iterations = 0;
     let mut rounds = 0;
     let mut converged = false;
@@ -1063,7 +1021,6 @@ pub fn refine_by_shooting(
             true,
             last.as_ref().map(|(_, i)| &i[..]),
         );
-        debug_windows(&problem, &lin, &format!("round {rounds}"));
         // The round moved every parameter by less than the tolerance in its standard
         // errors: the initial states and weights no longer change the estimate.
         let within = last.is_some_and(|(se, _)| {
@@ -1079,12 +1036,31 @@ pub fn refine_by_shooting(
     }
     // Statistics at the end point, with the last round's projections and weights.
     let op = lm::NumericProblem::new(&problem, 1, &evaluations);
-    let jac = op.columns(&u);
-    let residual = problem.residuals(&u).unwrap_or_default();
-    let cov = covariance(&jac, &residual, &offsets);
-    if std::env::var("SHOOT_DEBUG").is_ok() {
-        debug_influence(&problem, &jac, &residual, &offsets, &lin);
+    let mut jac = op.columns(&u);
+    let Some(mut residual) = problem.residuals(&u) else {
+        return Err(IdentifyError::setting(
+            "refine",
+            "the plant cannot be simulated over the windows at the refined estimate",
+        ));
+    };
+    // The leverage caps were set from the previous round's Jacobian; near a stick–slip
+    // threshold a window's sensitivity can change several-fold between rounds, so the
+    // caps are enforced again at the end point's Jacobian (whose rows already carry the
+    // weights) before the covariance is formed.
+    let info = window_information(&jac, &offsets);
+    let caps = leverage_caps(&info, &vec![1.0; info.len()], LEVERAGE_CAP);
+    for ((win, cap), f) in offsets.windows(2).zip(&caps).zip(problem.frozen.iter_mut()) {
+        if *cap < 1.0 {
+            let s = cap.sqrt();
+            for col in jac.iter_mut() {
+                col[win[0]..win[1]].iter_mut().for_each(|x| *x *= s);
+            }
+            residual[win[0]..win[1]].iter_mut().for_each(|x| *x *= s);
+            f.leverage *= cap;
+            f.weight *= cap;
+        }
     }
+    let cov = covariance(&jac, &residual, &offsets);
     let rms_end = problem.projected_rms(&lin);
     let found = from_u(&u);
     let (nonlinear, swapped_dc) = found.nonlinear.canonical();
@@ -1129,11 +1105,6 @@ pub fn refine_by_shooting(
             simulations: simulations.load(Ordering::Relaxed),
             window: settings.window,
             windows: problem.windows.len(),
-            noise_weighted: problem
-                .frozen
-                .iter()
-                .filter(|f| f.noise_weight < 0.5)
-                .count(),
             down_weighted: problem.frozen.iter().filter(|f| f.huber < 1.0).count(),
             dropped,
             rms_angle: (rms_start, rms_end),
@@ -1142,22 +1113,6 @@ pub fn refine_by_shooting(
         }),
         ..start.clone()
     })
-}
-
-fn debug_windows(problem: &Shooting, lin: &[Linearised], what: &str) {
-    if std::env::var("SHOOT_DEBUG").is_err() {
-        return;
-    }
-    eprintln!("== {what}: scale {:.2e} {:.2e}", problem.scale[0], problem.scale[1]);
-    for (k, ((w, f), l)) in problem.windows.iter().zip(&problem.frozen).zip(lin).enumerate() {
-        let mut p = problem.scaled(l.error.clone());
-        f.project(&mut p);
-        let rms = (p.iter().map(|x| x * x).sum::<f64>() / p.len() as f64).sqrt();
-        eprintln!(
-            "w{k}@{}+{} rms {rms:.1} noise {:.2} huber {:.2} z {:.1e} {:.1e} {:.1e} {:.1e} resp {:.1e} {:.1e}",
-            w.start, w.len, f.noise_weight, f.huber, f.z[0], f.z[1], f.z[2], f.z[3], l.noise_response[0], l.noise_response[1]
-        );
-    }
 }
 
 /// Hampel's redescending weights by window: Huber's `a/t` up to `b = HAMPEL_B · a`, falling
@@ -1172,40 +1127,3 @@ const HAMPEL_C: f64 = 4.0;
 
 /// The rounds stop when one moved every parameter by less than this many standard errors.
 const ROUND_TOLERANCE: f64 = 0.1;
-
-fn debug_influence(problem: &Shooting, jac: &[Vec<f64>], residual: &[f64], offsets: &[usize], lin: &[Linearised]) {
-    let np = jac.len();
-    let mut parts = Vec::new();
-    let mut scores = Vec::new();
-    for win in offsets.windows(2) {
-        let (a, b) = (win[0], win[1]);
-        parts.push(DMatrix::from_fn(np, np, |p, q| jac[p][a..b].iter().zip(&jac[q][a..b]).map(|(x, y)| x * y).sum()));
-        scores.push(DVector::from_fn(np, |p, _| jac[p][a..b].iter().zip(&residual[a..b]).map(|(x, y)| x * y).sum()));
-    }
-    let h: DMatrix<f64> = parts.iter().sum();
-    let hinv = stats::scaled_cholesky_inverse(&h).unwrap();
-    let meat = scores.iter().fold(DMatrix::<f64>::zeros(np, np), |m, g| m + g * g.transpose());
-    let plain = &hinv * &meat * &hinv;
-    let jk = stats::cluster_jackknife(&parts, &scores).unwrap().covariance;
-    let white: f64 = residual.iter().map(|x| x * x).sum::<f64>() / residual.len() as f64;
-    eprintln!("SE ratio jackknife/plain and plain/white per parameter:");
-    for k in 0..np {
-        eprintln!("  {k}: {:.2} {:.2}", (jk[(k, k)] / plain[(k, k)]).sqrt(), (plain[(k, k)] / (white * hinv[(k, k)])).sqrt());
-    }
-    // Influence of each window on fs2 (index 6) and l (12): |(H^-1 g_w)_k| / se_k.
-    let mut infl: Vec<(f64, usize)> = scores.iter().enumerate().map(|(w, g)| {
-        let d = &hinv * g;
-        let m = (0..np).map(|k| (d[k] / plain[(k, k)].sqrt()).abs()).fold(0.0, f64::max);
-        (m, w)
-    }).collect();
-    infl.sort_by(|a, b| b.0.total_cmp(&a.0));
-    for (m, w) in infl.iter().take(12) {
-        let win = &problem.windows[*w];
-        let f = &problem.frozen[*w];
-        let mut p = problem.scaled(lin[*w].error.clone());
-        f.project(&mut p);
-        let rms = (p.iter().map(|x| x * x).sum::<f64>() / p.len() as f64).sqrt();
-        let lev = (&hinv * &parts[*w]).trace();
-        eprintln!("  window {w}@{}+{}: max influence {m:.2} SE, leverage {lev:.3}, rms {rms:.1}, weight {:.3} (noise {:.2}, huber {:.2}, lev {:.2})", win.start, win.len, f.weight, f.noise_weight, f.huber, f.leverage);
-    }
-}

@@ -240,7 +240,9 @@ mod tests {
         // y = 1 + 2 x + e in 6 clusters of 5 points, e correlated within a cluster.
         let mut rng = 12345u64;
         let mut next = || {
-            rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            rng = rng
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         let clusters: Vec<Vec<(f64, f64)>> = (0..6)
@@ -294,7 +296,11 @@ mod tests {
         }
         want *= 5.0 / 6.0;
         for (a, b) in got.covariance.iter().zip(want.iter()) {
-            assert!((a - b).abs() < 1e-10 * want.amax(), "{}\n{want}", got.covariance);
+            assert!(
+                (a - b).abs() < 1e-10 * want.amax(),
+                "{}\n{want}",
+                got.covariance
+            );
         }
         // It is larger than the plain cluster sandwich, which ignores the leverage.
         let h: DMatrix<f64> = parts.iter().sum();

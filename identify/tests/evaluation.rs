@@ -674,10 +674,16 @@ fn a_small_matrix_runs_end_to_end_and_renders() {
             threads: 1,
             ..Default::default()
         },
+        shooting: Some(scara_identify::ShootingSettings {
+            rounds: 1,
+            iterations: 2,
+            ..Default::default()
+        }),
         ..MatrixSettings::default()
     };
     let result = run_matrix(&settings, &|_| {}).unwrap();
-    // pid-fast separable and refined, x-exact-sign separable (MPD: not refinable).
+    // pid-fast separable, refined and shooting; x-exact-sign separable and shooting (MPD:
+    // not refinable in closed loop).
     let rows: Vec<(&str, Method)> = result
         .runs
         .iter()
@@ -688,7 +694,9 @@ fn a_small_matrix_runs_end_to_end_and_renders() {
         [
             ("pid-fast", Method::Separable),
             ("pid-fast", Method::Refined),
-            ("x-exact-sign", Method::Separable)
+            ("pid-fast", Method::Shooting),
+            ("x-exact-sign", Method::Separable),
+            ("x-exact-sign", Method::Shooting)
         ]
     );
     for run in &result.runs {
@@ -718,9 +726,10 @@ fn a_small_matrix_runs_end_to_end_and_renders() {
     let md = render::markdown(&result, "cmd");
     assert!(md.contains("#### Without mismatch") && md.contains("#### Mismatch classes"));
     assert!(md.contains("| pid-fast | refined |") && md.contains("| x-exact-sign | separable |"));
+    assert!(md.contains("| x-exact-sign | shooting |"));
     let csv = render::csv(&result);
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines.len(), 1 + 3 * 2 * 13);
+    assert_eq!(lines.len(), 1 + 5 * 2 * 13);
     let columns = lines[0].split(',').count();
     assert!(lines.iter().all(|l| l.split(',').count() == columns));
     let _ = CONTROL_PERIOD;

@@ -11,7 +11,8 @@ use nalgebra::Vector2;
 use scara_identify::{
     demo_truth, design, fitted_params, fitted_toml, identify, standard_excitation, synthesize,
     ColumnMap, CurrentScaling, ExciteSettings, ExperimentLog, FitReport, FitSettings, FitStatus,
-    Identification, LogOptions, RefineSettings, SynthSettings, TorqueComparison, PARAM_NAMES,
+    Identification, LogOptions, RefineSettings, ShootingSettings, SynthSettings, TorqueComparison,
+    PARAM_NAMES,
 };
 use scara_models::{ControlLaw, GaussianForm, Pid, RobotParams};
 
@@ -62,10 +63,16 @@ pub struct IdentifyArgs {
     /// Cut-off of the parallel filter on measured and predicted torque (Hz).
     #[arg(long, default_value_t = FitSettings::default().torque_cutoff)]
     pub torque_cutoff: f64,
-    /// Refine by output error: simulate the closed loop from the logged reference (columns
-    /// qd1, qd2) with the controller of the experiment, and fit positions and torques.
+    /// Refine by output error: with the logged reference (columns qd1, qd2), simulate the
+    /// closed loop with the controller of the experiment and fit positions and torques;
+    /// without it, multiple shooting (the plant driven by the logged torques over short
+    /// windows, fitted to the angles). See --refine-method.
     #[arg(long)]
     pub refine: bool,
+    /// With --refine: `auto` (closed loop where every log has qd1, qd2, else shooting),
+    /// `closed-loop` or `shooting`.
+    #[arg(long, value_enum, default_value_t = RefineMethod::Auto, requires = "refine")]
+    pub refine_method: RefineMethod,
     /// With --refine: the experiment's PID proportional gains (default: the paper's 120,95).
     #[arg(
         long,
@@ -93,6 +100,17 @@ pub struct IdentifyArgs {
         requires = "refine"
     )]
     pub kd: Option<Vec<f64>>,
+}
+
+/// Which output-error refinement `--refine` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RefineMethod {
+    /// Closed loop where every log has the reference columns, otherwise shooting.
+    Auto,
+    /// Simulate the closed loop from the logged reference with the given PID gains.
+    ClosedLoop,
+    /// Multiple shooting from the logged torques; needs no controller or reference.
+    Shooting,
 }
 
 /// Write closed-loop experiment logs of a robot with known true parameters.
@@ -203,7 +221,13 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         .as_ref()
         .map(|p| ExperimentLog::read(p, &options))
         .transpose()?;
-    let refine = if args.refine {
+    let closed_loop = args.refine
+        && match args.refine_method {
+            RefineMethod::ClosedLoop => true,
+            RefineMethod::Shooting => false,
+            RefineMethod::Auto => logs.iter().all(|l| l.reference.is_some()),
+        };
+    let refine = if closed_loop {
         let mut pid = Pid::default();
         for (gains, arg, name) in [
             (&mut pid.kp, &args.kp, "kp"),
@@ -226,6 +250,7 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         position_cutoff: args.position_cutoff,
         torque_cutoff: args.torque_cutoff,
         refine,
+        shooting: (args.refine && !closed_loop).then(ShootingSettings::default),
         ..FitSettings::default()
     };
     let bar = spinner("prepare");
@@ -410,6 +435,32 @@ fn report_markdown(
         }
     );
     match &report.refinement {
+        None if report.shooting.is_some() => {
+            let r = report.shooting.as_ref().expect("checked");
+            let _ = writeln!(
+                s,
+                "- Refined by multiple shooting ({}, {} rounds, {} iterations, {} windows of {} s, \
+                 {} down-weighted, {} left out). Assumed: {}. Angle RMS, start → end: \
+                 {:.2e} / {:.2e} → {:.2e} / {:.2e} rad. Standard errors: a cluster-robust \
+                 (jackknife) sandwich over the windows.",
+                r.status.name(),
+                r.rounds,
+                r.iterations,
+                r.windows,
+                r.window,
+                r.down_weighted,
+                r.dropped,
+                r.assumptions,
+                r.rms_angle.0[0],
+                r.rms_angle.0[1],
+                r.rms_angle.1[0],
+                r.rms_angle.1[1]
+            );
+            s += "\n| parameter | separable fit |\n|---|---|\n";
+            for (n, v) in PARAM_NAMES.iter().zip(r.separable.values()) {
+                let _ = writeln!(s, "| {n} | {v:.5} |");
+            }
+        }
         None => {
             s += "- Standard errors come from the Jacobian at the optimum with a batch-means sandwich \
                   covariance (residuals are correlated after filtering). They cover noise, not the \

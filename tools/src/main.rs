@@ -147,4 +147,44 @@ mod tests {
             "loading the robot: robot.toml: m2 = -0.5: a mass must be positive"
         );
     }
+
+    #[test]
+    fn refine_chooses_its_method_automatically_unless_told() {
+        let parse = |extra: &[&str]| {
+            let mut argv = vec![
+                "scara", "identify", "log.csv", "--out", "f.toml", "--refine",
+            ];
+            argv.extend_from_slice(extra);
+            match Cli::try_parse_from(argv).map(|c| c.command) {
+                Ok(Command::Identify(a)) => Ok(a.refine_method),
+                Ok(other) => panic!("{other:?}"),
+                Err(e) => Err(e.kind()),
+            }
+        };
+        use identify_cmd::RefineMethod;
+        assert_eq!(parse(&[]), Ok(RefineMethod::Auto));
+        assert_eq!(
+            parse(&["--refine-method", "shooting"]),
+            Ok(RefineMethod::Shooting)
+        );
+        assert_eq!(
+            parse(&["--refine-method", "closed-loop"]),
+            Ok(RefineMethod::ClosedLoop)
+        );
+        assert!(parse(&["--refine-method", "both"]).is_err());
+        // The method means nothing without --refine.
+        let alone = Cli::try_parse_from([
+            "scara",
+            "identify",
+            "log.csv",
+            "--out",
+            "f.toml",
+            "--refine-method",
+            "shooting",
+        ]);
+        assert_eq!(
+            alone.map(|_| ()).map_err(|e| e.kind()),
+            Err(clap::error::ErrorKind::MissingRequiredArgument)
+        );
+    }
 }

@@ -258,7 +258,9 @@ pub fn markdown(result: &MatrixResult, command: &str) -> String {
          masses m1, m2, m4 and friction values times factors uniform in [0.7, 1.3] (fs ≥ 1.1 fc), \
          the same robots in every class. The fit is `identify` with `FitSettings::default()` \
          (one thread per log), the refinement `refine` with `RefineSettings::default()` and the \
-         experiment's PID gains, on the classes where it can run (PID and `qd1, qd2` logged).\n"
+         experiment's PID gains, on the classes where it can run (PID and `qd1, qd2` logged); \
+         `shooting` is `refine_by_shooting` with `ShootingSettings::default()` and the class's \
+         1 kHz drive period, on every class (its windows in the matrix's thread pool).\n"
     );
     let groups: [(&str, bool); 2] = [
         ("Without mismatch (the issue's targets apply)", true),

@@ -157,6 +157,7 @@ fn fit_outcome(
     truth: &[Option<f64>; crate::params::NP],
     settings: &MatrixSettings,
     refine_too: bool,
+    control_period: f64,
 ) -> Outcomes {
     let robot = RobotParams::default();
     let logs = std::slice::from_ref(&experiment.log);
@@ -226,8 +227,14 @@ fn fit_outcome(
             .map_err(|e| e.to_string())
     });
     let shooting = settings.shooting.as_ref().map(|s| {
+        // The class's drive period: known to whoever ran the experiment, as the gains are
+        // to the closed-loop refinement.
+        let s = ShootingSettings {
+            control_period: Some(control_period),
+            ..s.clone()
+        };
         let start = Instant::now();
-        let result = refine_by_shooting(logs, &robot, &report, s, &settings.fit, &|_, _| {});
+        let result = refine_by_shooting(logs, &robot, &report, &s, &settings.fit, &|_, _| {});
         let seconds = separable_seconds + start.elapsed().as_secs_f64();
         result
             .map(|r| FitOutcome {
@@ -265,7 +272,13 @@ fn job(class: &ClassSpec, robot: usize, settings: &MatrixSettings) -> JobResult 
         }
     };
     let truth = true_values(&experiment.truth, &class.mismatch);
-    let (separable, refined, shooting) = fit_outcome(&experiment, &truth, settings, refine_too);
+    let (separable, refined, shooting) = fit_outcome(
+        &experiment,
+        &truth,
+        settings,
+        refine_too,
+        class.timing().control_period,
+    );
     let outcome = |fit| LogOutcome {
         robot,
         file: experiment.log.file.clone(),
@@ -345,7 +358,8 @@ pub fn run_matrix(
             });
         }
         if settings.shooting.is_some() {
-            let shot: Vec<LogOutcome> = of_class.iter().filter_map(|j| j.shooting.clone()).collect();
+            let shot: Vec<LogOutcome> =
+                of_class.iter().filter_map(|j| j.shooting.clone()).collect();
             runs.push(ClassRun {
                 class: *class,
                 method: Method::Shooting,
