@@ -7,7 +7,9 @@
 //! writes `DIR/matrix.md` (the tables, also printed) and `DIR/matrix.csv` (one row per
 //! log and parameter). Options: `--robots N` (true robots per class, default 10),
 //! `--classes a,b,...` (default: all; `--list` shows them), `--seed S` (default 1),
-//! `--threads N` (logs fitted at once, default 2), `--no-refine`.
+//! `--threads N` (logs fitted at once, default 2), `--no-refine` (leave out the closed-loop
+//! refinement), `--no-shooting` (leave out multiple shooting), `--window S` (the shooting
+//! windows' length, s; default 0.25).
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
