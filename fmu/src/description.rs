@@ -9,9 +9,10 @@
 
 use serde::Serialize;
 
+use crate::enumerations::{Choice, DECLARATION_ORDER};
 use crate::instance::LOG_CATEGORIES;
 use crate::model::FmuModel;
-use crate::variables::{format_real, Access, Causality, Choice, Unit, Variable, CHOICES};
+use crate::variables::{format_real, Access, Causality, RealAccess, Table, Unit, ValueReference};
 
 /// The FMU's version string, written into the description and its GUID.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -27,21 +28,19 @@ fn fnv1a(bytes: &[u8], basis: u64) -> u64 {
 /// version, and every variable with its type, unit, range, causality and start value.
 fn fingerprint<M: FmuModel>(model: &M) -> String {
     let mut text = format!("{}\n{}\n", M::MODEL_IDENTIFIER, VERSION);
-    for (vr, v) in M::variables().iter().enumerate() {
-        let unit = match &v.access {
-            Access::Real { unit, range, .. } => match range {
-                Some(r) => format!(
-                    "{}[{},{}]",
-                    unit.name(),
-                    format_real(r.min),
-                    format_real(r.max)
-                ),
-                None => unit.name().to_owned(),
-            },
-            Access::Enumeration { choice, .. } => choice
-                .items
-                .iter()
-                .map(|(name, _)| *name)
+    for (vr, v) in M::table().iter() {
+        let unit = match (&v.access, v.range()) {
+            (Access::Real(real), Some(r)) => format!(
+                "{}[{},{}]",
+                real.unit.name(),
+                format_real(r.min),
+                format_real(r.max)
+            ),
+            (Access::Real(real), None) => real.unit.name().to_owned(),
+            (Access::Enumeration(e), _) => e
+                .choice
+                .items()
+                .map(|item| item.name)
                 .collect::<Vec<_>>()
                 .join(","),
         };
@@ -55,7 +54,7 @@ fn fingerprint<M: FmuModel>(model: &M) -> String {
             v.name,
             v.causality,
             v.variability,
-            v.type_name(),
+            v.variable_type(),
             v.description
         );
     }
@@ -241,7 +240,7 @@ struct ScalarVariable {
     #[serde(rename = "@name")]
     name: &'static str,
     #[serde(rename = "@valueReference")]
-    value_reference: u32,
+    value_reference: ValueReference,
     #[serde(rename = "@description")]
     description: &'static str,
     #[serde(rename = "@causality")]
@@ -292,6 +291,7 @@ struct Unknowns {
 
 #[derive(Serialize)]
 struct Unknown {
+    /// The variable's position in `ModelVariables`, from 1.
     #[serde(rename = "@index")]
     index: usize,
     /// `Some("")` says "depends on no input"; `None` leaves the attribute out, which FMI
@@ -300,26 +300,34 @@ struct Unknown {
     dependencies: Option<String>,
 }
 
-fn units_used<M>(variables: &[Variable<M>]) -> Vec<Unit> {
+fn units_used<M>(table: Table<M>) -> Vec<Unit> {
     Unit::ALL
         .into_iter()
         .filter(|u| {
-            variables
-                .iter()
-                .any(|v| matches!(&v.access, Access::Real { unit, .. } if unit == u))
+            table
+                .variables()
+                .any(|v| matches!(&v.access, Access::Real(RealAccess { unit, .. }) if unit == u))
         })
         .collect()
 }
 
-fn choices_used<M>(variables: &[Variable<M>]) -> Vec<&'static Choice> {
-    CHOICES
-        .into_iter()
-        .filter(|c| {
-            variables.iter().any(
-                |v| matches!(&v.access, Access::Enumeration { choice, .. } if std::ptr::eq(*choice, *c)),
-            )
-        })
-        .collect()
+/// The enumeration types of `table`, in [`DECLARATION_ORDER`].
+fn choices_used<M>(table: Table<M>) -> Vec<Choice> {
+    let mut used: Vec<Choice> = Vec::new();
+    for v in table.variables() {
+        if let Access::Enumeration(e) = &v.access {
+            if !used.iter().any(|c| c.type_name == e.choice.type_name) {
+                used.push(e.choice);
+            }
+        }
+    }
+    used.sort_by_key(|c| {
+        DECLARATION_ORDER
+            .iter()
+            .position(|d| d.type_name == c.type_name)
+            .unwrap_or(DECLARATION_ORDER.len())
+    });
+    used
 }
 
 /// The `modelDescription.xml` of `model` (its current values are the start values).
@@ -335,8 +343,8 @@ fn choices_used<M>(variables: &[Variable<M>]) -> Vec<&'static Choice> {
 /// assert!(xml.contains("<Unit name=\"N.m\">"));
 /// ```
 pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
-    let variables = M::variables();
-    let units = units_used(variables);
+    let table = M::table();
+    let units = units_used(table);
     let unit_defs = units
         .iter()
         .map(|u| {
@@ -365,36 +373,34 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
             },
         })
         .collect();
-    types.extend(choices_used(variables).into_iter().map(|c| {
-        SimpleType {
-            name: c.type_name,
-            description: Some(c.description),
-            element: TypeElement::Enumeration {
-                items: c
-                    .items
-                    .iter()
-                    .zip(1..)
-                    .map(|(&(name, description), value)| Item {
-                        name,
-                        value,
-                        description,
-                    })
-                    .collect(),
-            },
-        }
+    types.extend(choices_used(table).into_iter().map(|c| SimpleType {
+        name: c.type_name,
+        description: Some(c.description),
+        element: TypeElement::Enumeration {
+            items: c
+                .items()
+                .map(|item| Item {
+                    name: item.name,
+                    value: item.value,
+                    description: item.description,
+                })
+                .collect(),
+        },
     }));
-    let inputs: Vec<String> = variables
-        .iter()
+    // `ModelVariables` lists the table in value-reference order; `ModelStructure` refers
+    // to a variable by its position `i + 1` in that list.
+    let inputs: Vec<String> = table
+        .variables()
         .enumerate()
         .filter(|(_, v)| v.causality == Causality::Input)
         .map(|(i, _)| (i + 1).to_string())
         .collect();
     let mut outputs = Vec::new();
     let mut initial_unknowns = Vec::new();
-    let scalar_variables = variables
+    let scalar_variables = table
         .iter()
         .enumerate()
-        .map(|(i, v)| {
+        .map(|(i, (vr, v))| {
             if v.causality == Causality::Output {
                 outputs.push(Unknown {
                     index: i + 1,
@@ -416,21 +422,21 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
             };
             let start = v.has_start().then(|| v.value_text(model));
             let element = match &v.access {
-                Access::Real { unit, range, .. } => VariableElement::Real {
-                    declared_type: unit.quantity(),
-                    unit: Some(unit.name()),
-                    min: range.map(|r| format_real(r.min)),
-                    max: range.map(|r| format_real(r.max)),
+                Access::Real(real) => VariableElement::Real {
+                    declared_type: real.unit.quantity(),
+                    unit: Some(real.unit.name()),
+                    min: v.range().map(|r| format_real(r.min)),
+                    max: v.range().map(|r| format_real(r.max)),
                     start,
                 },
-                Access::Enumeration { choice, .. } => VariableElement::Enumeration {
-                    declared_type: choice.type_name,
+                Access::Enumeration(e) => VariableElement::Enumeration {
+                    declared_type: e.choice.type_name,
                     start: start.unwrap_or_else(|| v.value_text(model)),
                 },
             };
             ScalarVariable {
                 name: v.name,
-                value_reference: i as u32,
+                value_reference: vr,
                 description: v.description,
                 causality: v.causality,
                 variability: v.variability,
@@ -499,7 +505,7 @@ mod tests {
     use crate::models::{ControllerFmu, PlantFmu, ReferenceFmu};
 
     fn table_is_sound<M: FmuModel>() {
-        let vars = M::variables();
+        let vars: Vec<_> = M::table().variables().collect();
         let mut names: Vec<_> = vars.iter().map(|v| v.name).collect();
         names.sort_unstable();
         names.dedup();
@@ -509,8 +515,24 @@ mod tests {
             "{}: names are unique",
             M::MODEL_IDENTIFIER
         );
-        for v in vars {
+        for v in &vars {
             assert!(!v.description.is_empty(), "{} has a description", v.name);
+        }
+        // One variable per enumeration type (so a state's item value names its variable).
+        let mut types: Vec<_> = vars
+            .iter()
+            .filter_map(|v| match &v.access {
+                Access::Enumeration(e) => Some(e.choice.type_name),
+                Access::Real(_) => None,
+            })
+            .collect();
+        let n = types.len();
+        types.sort_unstable();
+        types.dedup();
+        assert_eq!(types.len(), n, "{}: one variable per enumeration type", M::MODEL_IDENTIFIER);
+        for (vr, v) in M::table().iter() {
+            assert_eq!(M::table().value_reference(v.name), Some(vr));
+            assert!(std::ptr::eq(M::table().get(vr).unwrap(), v));
         }
         let xml = model_description(&M::with_defaults(), 10.0);
         assert_eq!(xml.matches("<ScalarVariable ").count(), vars.len());
@@ -522,10 +544,10 @@ mod tests {
     /// name, and the XML declares it with its unit.
     fn ranges_come_from_the_model_crate<M: FmuModel>() {
         let xml = model_description(&M::with_defaults(), 10.0);
-        for v in M::variables() {
+        for v in M::table().variables() {
             let settable = matches!(v.causality, Causality::Parameter | Causality::Input);
             match (&v.access, v.range()) {
-                (Access::Real { unit, .. }, Some(r)) => {
+                (Access::Real(RealAccess { unit, .. }), Some(r)) => {
                     assert!(settable, "{}", v.name);
                     assert!(
                         r.name == v.name
@@ -547,8 +569,8 @@ mod tests {
                         .unwrap();
                     assert!(element.contains(&declared), "{element}");
                 }
-                (Access::Real { .. }, None) => assert!(!settable, "{} has a range", v.name),
-                (Access::Enumeration { .. }, _) => {}
+                (Access::Real(_), None) => assert!(!settable, "{} has a range", v.name),
+                (Access::Enumeration(_), _) => {}
             }
         }
     }
@@ -583,12 +605,12 @@ mod tests {
 
     #[test]
     fn enumerations_follow_the_domain_enums() {
-        use crate::variables::{FRICTION_MODEL, GAUSSIAN_FORM};
-        let names = |c: &Choice| c.items.iter().map(|i| i.0).collect::<Vec<_>>();
+        use crate::variables::Enumeration;
+        let names = |c: Choice| c.items().map(|i| i.name).collect::<Vec<_>>();
         let forms: Vec<_> = scara_models::GaussianForm::ALL.map(|f| f.name()).to_vec();
-        assert_eq!(names(&GAUSSIAN_FORM), forms);
+        assert_eq!(names(scara_models::GaussianForm::CHOICE), forms);
         let models: Vec<_> = scara_models::FrictionModel::ALL.map(|m| m.name()).to_vec();
-        assert_eq!(names(&FRICTION_MODEL), models);
+        assert_eq!(names(scara_models::FrictionModel::CHOICE), models);
         // Both FMUs default to the odd form, and say so in their descriptions.
         for xml in [
             model_description(&PlantFmu::default(), 10.0),

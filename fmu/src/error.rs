@@ -1,7 +1,13 @@
-//! The one error type of the FMU crate. Every variant becomes `fmi2Error` at the boundary,
-//! with its message sent, on one line, through the importer's logger.
+//! The errors of the FMU crate: [`FmuError`], why an FMI call, a state snapshot or the
+//! packaging failed (every variant becomes `fmi2Error` at the boundary, its message sent on
+//! one line through the importer's logger), and [`FmuModelError`], what a model's own checks
+//! refuse, which the instance reports inside [`FmuError::Model`] or [`FmuError::Failed`]
+//! with the FMI function.
 
+use scara_models::ranges::short;
 use thiserror::Error;
+
+use crate::variables::VariableType;
 
 /// Why an FMI call, a state snapshot or the packaging failed.
 #[derive(Debug, Error)]
@@ -22,7 +28,7 @@ pub enum FmuError {
         /// The rejected value reference.
         vr: u32,
         /// The type the function handles, when the reference exists with another type.
-        expected: Option<&'static str>,
+        expected: Option<VariableType>,
     },
     /// A variable that cannot be set now (an output, or a fixed parameter after
     /// initialization).
@@ -55,13 +61,23 @@ pub enum FmuError {
         /// What is wrong.
         message: String,
     },
-    /// The model rejected its parameters or failed during a step.
-    #[error("{function}: {message}")]
+    /// The model refused a value, its parameters or a step; nothing changed.
+    #[error("{function}: {error}")]
     Model {
         /// The FMI function.
         function: &'static str,
-        /// The model's message, naming the parameter or the failure.
-        message: String,
+        /// What the model refused, naming the variable.
+        #[source]
+        error: FmuModelError,
+    },
+    /// A step or an output that is not finite: the instance is now in the Error state.
+    #[error("{function}: {error}; the instance is now in the Error state")]
+    Failed {
+        /// The FMI function.
+        function: &'static str,
+        /// What failed.
+        #[source]
+        error: FmuModelError,
     },
     /// A function this FMU does not provide (its capability flag is false).
     #[error("{function} is not supported by this FMU ({capability} is false)")]
@@ -71,9 +87,13 @@ pub enum FmuError {
         /// The capability flag in modelDescription.xml that says so.
         capability: &'static str,
     },
-    /// A serialized FMU state that cannot be restored here.
+    /// A serialized FMU state that cannot be restored here: not one of this model and
+    /// model description, or not readable as one.
     #[error("fmi2DeSerializeFMUstate: {0}")]
     BadSnapshot(String),
+    /// A serialized FMU state of this model whose contents its checks refuse.
+    #[error("fmi2DeSerializeFMUstate: the state is refused: {0}")]
+    RefusedSnapshot(#[source] FmuModelError),
     /// A start-value file that does not fit the model.
     #[error("{file}: {message}")]
     StartValues {
@@ -98,6 +118,103 @@ pub enum FmuError {
         path: String,
         /// The system's message.
         message: String,
+    },
+}
+
+/// What a model, or the instance on its behalf, refuses: a value out of its range,
+/// parameters that do not fit together, a step too long or not finite, a restored state
+/// that the model could not have reached. Each message names the variable.
+#[derive(Debug, Error)]
+pub enum FmuModelError {
+    /// A value outside its range, or parameters that do not fit together: the model
+    /// crate's check, naming the parameter.
+    #[error(transparent)]
+    Invalid(#[from] scara_models::ModelError),
+    /// An enumeration value that is no item of its type.
+    #[error("{name} = {value}: not an item of its enumeration {type_name}")]
+    NotAnItem {
+        /// The variable.
+        name: &'static str,
+        /// The value.
+        value: i32,
+        /// The enumeration type.
+        type_name: &'static str,
+    },
+    /// A value that is not finite.
+    #[error("{name} = {} is not finite", short(*value))]
+    NotFinite {
+        /// The variable.
+        name: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A communication step that would take more RK4 steps than one call may.
+    #[error(
+        "communicationStepSize {} s would take {} RK4 steps of internal_step {} s; one step \
+         may take at most {max} (a communication step of up to {} s)",
+        short(*step),
+        if rk4_steps.is_finite() { short(*rk4_steps) } else { format!("more than {}", short(f64::MAX)) },
+        short(*internal_step),
+        short(*max as f64 * internal_step)
+    )]
+    TooManySteps {
+        /// The communication step (s).
+        step: f64,
+        /// The RK4 steps it would take.
+        rk4_steps: f64,
+        /// The RK4 step (s).
+        internal_step: f64,
+        /// The most RK4 steps one call may take.
+        max: u64,
+    },
+    /// A plant step whose result is not finite; it is not taken.
+    #[error(
+        "the plant state is no longer finite at t = {} s (tau = [{}, {}] N.m); the step is \
+         not taken",
+        short(*time),
+        short(tau[0]),
+        short(tau[1])
+    )]
+    Diverged {
+        /// Where the step would have ended (s).
+        time: f64,
+        /// The torques held over it (N·m).
+        tau: [f64; 2],
+    },
+    /// A restored state whose values derived from the parameters are not what the
+    /// parameters give.
+    #[error("{0}")]
+    Inconsistent(&'static str),
+    /// A restored reference whose own time is not the instance's.
+    #[error("the reference's time {} s is not the instance's time {} s", short(*own), short(*instance))]
+    TimeMismatch {
+        /// The reference's time (s).
+        own: f64,
+        /// The instance's time (s).
+        instance: f64,
+    },
+    /// A restored state whose time is before its start time.
+    #[error("time {} s is before startTime {} s", short(*time), short(*start))]
+    BeforeStart {
+        /// The time (s).
+        time: f64,
+        /// The start time (s).
+        start: f64,
+    },
+    /// A restored state whose stop time is before its start time or its time.
+    #[error(
+        "stopTime {} s is before startTime {} s or the time {} s",
+        short(*stop),
+        short(*start),
+        short(*time)
+    )]
+    AfterStop {
+        /// The stop time (s).
+        stop: f64,
+        /// The start time (s).
+        start: f64,
+        /// The time (s).
+        time: f64,
     },
 }
 

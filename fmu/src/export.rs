@@ -17,10 +17,8 @@
 #![allow(clippy::missing_safety_doc)]
 
 use std::ffi::{CStr, CString};
-use std::io::Read;
 use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::PathBuf;
 use std::ptr;
 
 use fmi_sys::fmi2::*;
@@ -157,37 +155,6 @@ unsafe fn with_instance<M: FmuModel>(
     }
 }
 
-/// The local directory of an `fmuResourceLocation` URI (`file:///…`, `file:/…`,
-/// `file://localhost/…`), percent-decoded.
-pub fn resource_dir(uri: &str) -> Option<PathBuf> {
-    let rest = uri.strip_prefix("file:")?;
-    let path = if let Some(after) = rest.strip_prefix("//") {
-        // An authority: empty or localhost.
-        let slash = after.find('/')?;
-        let (host, path) = after.split_at(slash);
-        if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
-            return None;
-        }
-        path
-    } else {
-        rest
-    };
-    let bytes = path.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            out.push(bytes[i]);
-            i += 1;
-        }
-    }
-    Some(PathBuf::from(String::from_utf8(out).ok()?))
-}
-
 /// `fmi2GetTypesPlatform`.
 pub fn get_types_platform() -> *const c_char {
     fmi2TypesPlatform.as_ptr().cast()
@@ -239,26 +206,10 @@ pub unsafe fn instantiate<M: FmuModel>(
                 M::MODEL_IDENTIFIER
             ));
         }
-        let mut model = M::with_defaults();
-        if let Some(dir) = unsafe { str_arg(resource_location) }.and_then(resource_dir) {
-            let file = dir.join(start_values::FILE_NAME);
-            if file.is_file() {
-                let shown = file.display().to_string();
-                // Read at most one byte past the limit, so a huge file costs no time.
-                let applied = std::fs::File::open(&file)
-                    .and_then(|f| {
-                        let mut text = String::new();
-                        f.take(start_values::MAX_FILE_SIZE + 1)
-                            .read_to_string(&mut text)
-                            .map(|_| text)
-                    })
-                    .map_err(|e| FmuError::io(&file, e))
-                    .and_then(|text| start_values::apply(&mut model, &text, &shown));
-                if let Err(e) = applied {
-                    return refuse(e.one_line());
-                }
-            }
-        }
+        let model = match start_values::load::<M>(unsafe { str_arg(resource_location) }) {
+            Ok(model) => model,
+            Err(e) => return refuse(e.one_line()),
+        };
         let sink: Option<LogSink> = logger.map(|(log, env)| {
             let c_name = c_name.clone();
             Box::new(
@@ -882,22 +833,6 @@ macro_rules! export_fmi2 {
 mod tests {
     use super::*;
 
-    #[test]
-    fn resource_uris_become_paths() {
-        assert_eq!(
-            resource_dir("file:///tmp/a%20b/resources"),
-            Some(PathBuf::from("/tmp/a b/resources"))
-        );
-        assert_eq!(resource_dir("file:/tmp/x"), Some(PathBuf::from("/tmp/x")));
-        assert_eq!(
-            resource_dir("file://localhost/tmp/x"),
-            Some(PathBuf::from("/tmp/x"))
-        );
-        assert_eq!(resource_dir("file://server/tmp/x"), None);
-        assert_eq!(resource_dir("http://x/y"), None);
-        assert_eq!(resource_dir("file:///bad%zz"), None);
-    }
-
     /// A model whose step panics, to show that the panic stays inside the FMU.
     #[derive(Clone, serde::Serialize, serde::Deserialize)]
     struct Panicky {
@@ -917,17 +852,17 @@ mod tests {
         const MODEL_IDENTIFIER: &'static str = "Panicky";
         const DESCRIPTION: &'static str = "Panics in its step";
         const DIRECT_FEEDTHROUGH: bool = false;
-        fn variables() -> &'static [crate::variables::Variable<Self>] {
-            &PANICKY
+        fn table() -> crate::variables::Table<Self> {
+            crate::variables::Table::new(&PANICKY)
         }
         fn with_defaults() -> Self {
             Panicky { x: 1.0 }
         }
-        fn validate(&self) -> Result<(), String> {
+        fn validate(&self) -> Result<(), crate::FmuModelError> {
             Ok(())
         }
         fn start(&mut self, _: f64) {}
-        fn do_step(&mut self, _: f64, _: f64) -> Result<(), String> {
+        fn do_step(&mut self, _: f64, _: f64) -> Result<(), crate::FmuModelError> {
             panic!("a bug in the model");
         }
     }

@@ -12,6 +12,7 @@
 //! [`import`] loads an archive back and drives it through the C interface.
 
 pub mod description;
+pub mod enumerations;
 pub mod error;
 #[allow(unsafe_code)]
 pub mod export;
@@ -24,7 +25,7 @@ pub mod package;
 pub mod start_values;
 pub mod variables;
 
-pub use error::FmuError;
+pub use error::{FmuError, FmuModelError};
 pub use model::FmuModel;
 
 /// The FMI 2.0 types and function-pointer types from the standard's headers (bindgen).

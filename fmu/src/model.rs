@@ -4,11 +4,12 @@
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use crate::variables::Variable;
+use crate::error::FmuModelError;
+use crate::variables::Table;
 
 /// A co-simulation model behind the FMI boundary.
 ///
-/// The value of every variable lives in `Self` and is reached through [`FmuModel::variables`];
+/// The value of every variable lives in `Self` and is reached through [`FmuModel::table`];
 /// `Self` is also what an FMU state snapshot serializes, so it holds parameters, inputs and
 /// internal states, and nothing that cannot be restored in another process.
 pub trait FmuModel: Clone + Serialize + DeserializeOwned + 'static {
@@ -22,21 +23,22 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + 'static {
     /// controller); `false` when they depend on states and time only.
     const DIRECT_FEEDTHROUGH: bool;
 
-    /// The variable table; the value reference of a row is its index.
-    fn variables() -> &'static [Variable<Self>];
+    /// The variable table.
+    fn table() -> Table<Self>;
 
     /// The model with every variable at its default start value.
     fn with_defaults() -> Self;
 
     /// Check the parameters before the first step, beyond each variable's own range (which
     /// the instance checks from the table): the relations between them, through the model
-    /// crate's `validate`. The message names the parameter.
-    fn validate(&self) -> Result<(), String>;
+    /// crate's `validate`. The error names the parameter.
+    fn validate(&self) -> Result<(), FmuModelError>;
 
-    /// Check what a restored state holds besides parameters and inputs: internal states
-    /// finite and in range, values derived from the parameters equal to what the
-    /// parameters give. `time` is the instance's time in that state.
-    fn check_state(&self, _time: f64) -> Result<(), String> {
+    /// Check what a restored state holds besides parameters, inputs, outputs and locals
+    /// (which the instance checks from the table): internal states in range, values
+    /// derived from the parameters equal to what the parameters give. `time` is the
+    /// instance's time in that state.
+    fn check_state(&self, _time: f64) -> Result<(), FmuModelError> {
         Ok(())
     }
 
@@ -45,19 +47,17 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + 'static {
     /// read in initialization mode are consistent.
     fn start(&mut self, start_time: f64);
 
-    /// Refresh cached outputs after inputs or states changed (before any get); an error
-    /// when they are not finite.
-    fn update_outputs(&mut self) -> Result<(), String> {
-        Ok(())
-    }
+    /// Refresh cached outputs after inputs or states changed (before any get). The
+    /// instance then checks that every output is finite.
+    fn update_outputs(&mut self) {}
 
     /// Refuse a communication step of `h` seconds before it is taken, when it would take
     /// more work than one call may (the plant's cap on RK4 steps). Nothing changes.
-    fn check_step(&self, _h: f64) -> Result<(), String> {
+    fn check_step(&self, _h: f64) -> Result<(), FmuModelError> {
         Ok(())
     }
 
     /// Advance from `t` over `h` seconds (`h > 0`, finite, checked by the caller). On an
     /// error (a result that is not finite) the model keeps its state from before the step.
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String>;
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuModelError>;
 }

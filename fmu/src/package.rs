@@ -287,8 +287,8 @@ struct SsdExperiment {
 
 /// The SSD component of a model: its inputs and outputs as connectors.
 fn component<M: FmuModel>(name: &'static str) -> Component {
-    let connectors = M::variables()
-        .iter()
+    let connectors = M::table()
+        .variables()
         .filter_map(|v| match v.causality {
             Causality::Input => Some(("input", v.name)),
             Causality::Output => Some(("output", v.name)),

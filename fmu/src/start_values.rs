@@ -6,9 +6,12 @@
 //! `fmi2Instantiate` applies it before computing the GUID it checks. The XML and the file
 //! are written from the same model value, so they cannot disagree.
 
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
 use crate::error::FmuError;
 use crate::model::FmuModel;
-use crate::variables::{Access, Causality};
+use crate::variables::{Access, Causality, RealAccess};
 
 /// The file's name inside `resources/`.
 pub const FILE_NAME: &str = "start_values.toml";
@@ -19,8 +22,8 @@ pub fn to_toml<M: FmuModel>(model: &M) -> String {
         "# Start values of the {} parameters, applied at fmi2Instantiate.\n",
         M::MODEL_IDENTIFIER
     );
-    for v in M::variables()
-        .iter()
+    for v in M::table()
+        .variables()
         .filter(|v| v.causality == Causality::Parameter)
     {
         text += &format!("{} = {}\n", v.name, v.value_text(model));
@@ -47,8 +50,8 @@ pub fn apply<M: FmuModel>(model: &mut M, text: &str, file: &str) -> Result<(), F
     }
     let table: toml::Table = toml::from_str(text).map_err(|e| bad(one_line(&e.to_string())))?;
     for (key, value) in &table {
-        let v = M::variables()
-            .iter()
+        let v = M::table()
+            .variables()
             .find(|v| v.name == key && v.causality == Causality::Parameter)
             .ok_or_else(|| {
                 bad(format!(
@@ -56,42 +59,87 @@ pub fn apply<M: FmuModel>(model: &mut M, text: &str, file: &str) -> Result<(), F
                     M::MODEL_IDENTIFIER
                 ))
             })?;
-        let real = match value {
-            toml::Value::Float(x) => Some(*x),
-            toml::Value::Integer(i) => Some(*i as f64),
-            _ => None,
+        let applied = match (&v.access, value) {
+            (Access::Real(RealAccess { set: Some(s), .. }), toml::Value::Float(x)) => {
+                s.range.check_as(v.name, *x).map_err(|e| bad(e.to_string()))?;
+                (s.set)(model, *x);
+                true
+            }
+            (Access::Real(RealAccess { set: Some(s), .. }), toml::Value::Integer(i)) => {
+                let x = *i as f64;
+                s.range.check_as(v.name, x).map_err(|e| bad(e.to_string()))?;
+                (s.set)(model, x);
+                true
+            }
+            (Access::Enumeration(e), toml::Value::Integer(i)) => {
+                i32::try_from(*i).is_ok_and(|i| e.choice.contains(i) && (e.set)(model, i))
+            }
+            _ => false,
         };
-        match (&v.access, value) {
-            (
-                Access::Real {
-                    set: Some(set),
-                    range,
-                    ..
-                },
-                toml::Value::Float(_) | toml::Value::Integer(_),
-            ) => {
-                let x = real.unwrap_or(f64::NAN);
-                if let Some(range) = range {
-                    range.check_as(v.name, x).map_err(|e| bad(e.to_string()))?;
-                } else if !x.is_finite() {
-                    return Err(bad(format!("{key} = {value}: not a finite value")));
-                }
-                set(model, x)
-            }
-            (Access::Enumeration { choice, set, .. }, toml::Value::Integer(i))
-                if i32::try_from(*i).is_ok_and(|i| choice.contains(i)) =>
-            {
-                set(model, *i as i32)
-            }
-            _ => {
-                return Err(bad(format!(
-                    "{key} = {value}: not a valid {} value",
-                    v.type_name()
-                )))
-            }
+        if !applied {
+            return Err(bad(format!(
+                "{key} = {value}: not a valid {} value",
+                v.variable_type()
+            )));
         }
     }
     Ok(())
+}
+
+/// The local directory of an `fmuResourceLocation` URI (`file:///…`, `file:/…`,
+/// `file://localhost/…`), percent-decoded.
+pub fn resource_dir(uri: &str) -> Option<PathBuf> {
+    let rest = uri.strip_prefix("file:")?;
+    let path = if let Some(after) = rest.strip_prefix("//") {
+        // An authority: empty or localhost.
+        let slash = after.find('/')?;
+        let (host, path) = after.split_at(slash);
+        if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
+            return None;
+        }
+        path
+    } else {
+        rest
+    };
+    let bytes = path.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' && i + 2 < bytes.len() {
+            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    Some(PathBuf::from(String::from_utf8(out).ok()?))
+}
+
+/// The model as `fmi2Instantiate` starts it: the defaults, with the start-value file of
+/// the resource folder `resources` (an `fmuResourceLocation` URI) applied when there is
+/// one. The file is read up to [`MAX_FILE_SIZE`] (and one byte more, to tell it is too
+/// long), so a huge file costs no time.
+pub fn load<M: FmuModel>(resources: Option<&str>) -> Result<M, FmuError> {
+    let mut model = M::with_defaults();
+    let Some(dir) = resources.and_then(resource_dir) else {
+        return Ok(model);
+    };
+    let file = dir.join(FILE_NAME);
+    if file.is_file() {
+        let text = read_limited(&file).map_err(|e| FmuError::io(&file, e))?;
+        apply(&mut model, &text, &file.display().to_string())?;
+    }
+    Ok(model)
+}
+
+fn read_limited(file: &Path) -> std::io::Result<String> {
+    let mut text = String::new();
+    std::fs::File::open(file)?
+        .take(MAX_FILE_SIZE + 1)
+        .read_to_string(&mut text)?;
+    Ok(text)
 }
 
 fn one_line(s: &str) -> String {
@@ -102,6 +150,22 @@ fn one_line(s: &str) -> String {
 mod tests {
     use super::*;
     use crate::models::{ControllerFmu, PlantFmu};
+
+    #[test]
+    fn resource_uris_become_paths() {
+        assert_eq!(
+            resource_dir("file:///tmp/a%20b/resources"),
+            Some(PathBuf::from("/tmp/a b/resources"))
+        );
+        assert_eq!(resource_dir("file:/tmp/x"), Some(PathBuf::from("/tmp/x")));
+        assert_eq!(
+            resource_dir("file://localhost/tmp/x"),
+            Some(PathBuf::from("/tmp/x"))
+        );
+        assert_eq!(resource_dir("file://server/tmp/x"), None);
+        assert_eq!(resource_dir("http://x/y"), None);
+        assert_eq!(resource_dir("file:///bad%zz"), None);
+    }
 
     #[test]
     fn written_values_read_back_exactly() {

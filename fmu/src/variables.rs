@@ -1,10 +1,17 @@
-//! The one table per model that drives `fmi2Get*`/`fmi2Set*` and the generated
-//! `modelDescription.xml`: value reference, name, causality, variability, type, unit,
-//! range, start and description of every variable, with the accessors into the model.
+//! The one table per model that drives `fmi2Get*`/`fmi2Set*`, the checks of FMU states
+//! and the generated `modelDescription.xml`: name, causality, variability, type, unit,
+//! range, start and description of every variable, with the accessors into the model. A
+//! variable is one row; its value reference is given by [`Table`].
+//!
 //! The unit and range of a parameter or input come from the model crate's table of the
-//! domain struct the value belongs to (`scara_models::ranges`).
+//! domain struct the value belongs to (`scara_models::ranges`); an enumeration's items
+//! come from the domain enum ([`crate::enumerations`]).
+
+use std::fmt;
 
 use serde::Serialize;
+
+pub use crate::enumerations::{Choice, Enumeration};
 
 /// What a variable is to the outside (FMI 2.0 `causality`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -38,52 +45,82 @@ pub use scara_models::ranges::Unit;
 /// The allowed values of a parameter or input: its `min`, `max` and `unit`.
 pub use scara_models::Range;
 
-/// An enumeration type (`TypeDefinitions/SimpleType/Enumeration`): its items are numbered
-/// from 1 in the order given.
-#[derive(Debug)]
-pub struct Choice {
-    /// The `SimpleType` name.
-    pub type_name: &'static str,
-    /// What is being chosen.
-    pub description: &'static str,
-    /// `(name, description)` of each item; item `k` (0-based) has value `k + 1`.
-    pub items: &'static [(&'static str, &'static str)],
+/// How an importer names a variable in `fmi2Get*`/`fmi2Set*`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(transparent)]
+pub struct ValueReference(pub u32);
+
+impl fmt::Display for ValueReference {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.fmt(f)
+    }
 }
 
-impl Choice {
-    /// Whether `value` names an item.
-    pub fn contains(&self, value: i32) -> bool {
-        value >= 1 && (value as usize) <= self.items.len()
+/// The FMI base type of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VariableType {
+    /// `Real`: `fmi2GetReal`/`fmi2SetReal`.
+    Real,
+    /// `Enumeration`: `fmi2GetInteger`/`fmi2SetInteger`.
+    Enumeration,
+}
+
+impl VariableType {
+    /// The element name in `modelDescription.xml`.
+    pub fn name(self) -> &'static str {
+        match self {
+            VariableType::Real => "Real",
+            VariableType::Enumeration => "Enumeration",
+        }
     }
+}
+
+impl fmt::Display for VariableType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How a `Real` is read from and written to the model.
+pub struct RealAccess<M> {
+    /// Its unit.
+    pub unit: Unit,
+    /// Reads the value.
+    pub get: fn(&M) -> f64,
+    /// How parameters and inputs are written; `None` for outputs and locals.
+    pub set: Option<RealSetter<M>>,
+}
+
+/// How a parameter or input `Real` is written, and the values it may take.
+pub struct RealSetter<M> {
+    /// Its `min`, `max` and unit in the XML, checked by `fmi2SetReal`, at initialization and
+    /// in restored states.
+    pub range: Range,
+    /// Writes the value (already checked against `range`).
+    pub set: fn(&mut M, f64),
+}
+
+/// How an `Enumeration` is read and written, as its item value, through `fmi2GetInteger` and
+/// `fmi2SetInteger`. The model holds the domain enum; `variables::enumeration!` builds
+/// these accessors from the field.
+pub struct EnumerationAccess<M> {
+    /// Its type.
+    pub choice: Choice,
+    /// Reads the item value.
+    pub get: fn(&M) -> i32,
+    /// Writes the item of that value; `false` (and nothing written) when there is none.
+    pub set: fn(&mut M, i32) -> bool,
 }
 
 /// How a variable's value is read from and written to the model.
 pub enum Access<M> {
     /// A `Real`.
-    Real {
-        /// Its unit.
-        unit: Unit,
-        /// The values it may take: every parameter and input has one (`min`/`max` in the
-        /// XML, checked by `fmi2SetReal`, at initialization and in restored states);
-        /// outputs and locals have none.
-        range: Option<Range>,
-        /// Reads the value.
-        get: fn(&M) -> f64,
-        /// Writes it; `None` for outputs and locals.
-        set: Option<fn(&mut M, f64)>,
-    },
-    /// An `Enumeration`, read and written through `fmi2GetInteger`/`fmi2SetInteger`.
-    Enumeration {
-        /// Its type.
-        choice: &'static Choice,
-        /// Reads the item value.
-        get: fn(&M) -> i32,
-        /// Writes it (the value is checked against the type first).
-        set: fn(&mut M, i32),
-    },
+    Real(RealAccess<M>),
+    /// An `Enumeration`.
+    Enumeration(EnumerationAccess<M>),
 }
 
-/// One row of a model's variable table. The value reference is the row's position.
+/// One row of a model's variable table.
 pub struct Variable<M> {
     /// Unique name.
     pub name: &'static str,
@@ -103,28 +140,80 @@ impl<M> Variable<M> {
         matches!(self.causality, Causality::Parameter | Causality::Input)
     }
 
-    /// The FMI base type name.
-    pub fn type_name(&self) -> &'static str {
+    /// The FMI base type.
+    pub fn variable_type(&self) -> VariableType {
         match self.access {
-            Access::Real { .. } => "Real",
-            Access::Enumeration { .. } => "Enumeration",
+            Access::Real(_) => VariableType::Real,
+            Access::Enumeration(_) => VariableType::Enumeration,
         }
     }
 
     /// The range of a `Real` parameter or input.
     pub fn range(&self) -> Option<&Range> {
         match &self.access {
-            Access::Real { range, .. } => range.as_ref(),
-            Access::Enumeration { .. } => None,
+            Access::Real(RealAccess { set: Some(s), .. }) => Some(&s.range),
+            _ => None,
         }
     }
 
     /// The current value as text, exactly round-tripping (Rust's shortest `f64` form).
     pub fn value_text(&self, model: &M) -> String {
         match &self.access {
-            Access::Real { get, .. } => format_real(get(model)),
-            Access::Enumeration { get, .. } => get(model).to_string(),
+            Access::Real(r) => format_real((r.get)(model)),
+            Access::Enumeration(e) => (e.get)(model).to_string(),
         }
+    }
+}
+
+/// A model's variable table. The value reference of a variable is the position of its
+/// row; this is the one place that says so.
+pub struct Table<M: 'static> {
+    rows: &'static [Variable<M>],
+}
+
+impl<M> Clone for Table<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M> Copy for Table<M> {}
+
+impl<M> Table<M> {
+    /// The table of `rows`, in value-reference order.
+    pub const fn new(rows: &'static [Variable<M>]) -> Self {
+        Table { rows }
+    }
+
+    /// The variable of value reference `vr`.
+    #[inline]
+    pub fn get(self, vr: ValueReference) -> Option<&'static Variable<M>> {
+        self.rows.get(vr.0 as usize)
+    }
+
+    /// Every variable with its value reference, in value-reference order.
+    pub fn iter(self) -> impl Iterator<Item = (ValueReference, &'static Variable<M>)> {
+        (0..).map(ValueReference).zip(self.rows)
+    }
+
+    /// Every variable, in value-reference order.
+    pub fn variables(self) -> std::slice::Iter<'static, Variable<M>> {
+        self.rows.iter()
+    }
+
+    /// The value reference of the variable named `name`.
+    pub fn value_reference(self, name: &str) -> Option<ValueReference> {
+        self.iter().find(|(_, v)| v.name == name).map(|(vr, _)| vr)
+    }
+
+    /// The number of variables.
+    pub fn len(self) -> usize {
+        self.rows.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(self) -> bool {
+        self.rows.is_empty()
     }
 }
 
@@ -147,29 +236,11 @@ pub const fn parameter<M>(
         causality: Causality::Parameter,
         variability: Variability::Fixed,
         description,
-        access: Access::Real {
+        access: Access::Real(RealAccess {
             unit: range.unit,
-            range: Some(range),
             get,
-            set: Some(set),
-        },
-    }
-}
-
-/// Build an `Enumeration` parameter row.
-pub const fn choice<M>(
-    name: &'static str,
-    choice: &'static Choice,
-    description: &'static str,
-    get: fn(&M) -> i32,
-    set: fn(&mut M, i32),
-) -> Variable<M> {
-    Variable {
-        name,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        description,
-        access: Access::Enumeration { choice, get, set },
+            set: Some(RealSetter { range, set }),
+        }),
     }
 }
 
@@ -188,12 +259,11 @@ pub const fn input<M>(
         causality: Causality::Input,
         variability,
         description,
-        access: Access::Real {
+        access: Access::Real(RealAccess {
             unit: range.unit,
-            range: Some(range),
             get,
-            set: Some(set),
-        },
+            set: Some(RealSetter { range, set }),
+        }),
     }
 }
 
@@ -211,93 +281,60 @@ pub const fn output<M>(
         causality,
         variability,
         description,
-        access: Access::Real {
+        access: Access::Real(RealAccess {
             unit,
-            range: None,
             get,
             set: None,
-        },
+        }),
     }
 }
 
-/// The choice of friction law (plant) or friction compensation (controller).
-pub static FRICTION_MODEL: Choice = Choice {
-    type_name: "FrictionModel",
-    description: "Friction law",
-    items: &[
-        ("none", "No friction"),
-        ("cv", "Coulomb-viscous: fc sgn(v) + fv v"),
-        ("stribeck", "Stribeck without the Gaussian reversal term"),
-        (
-            "full",
-            "Modified Stribeck with the Gaussian reversal term, (16)-(17)",
-        ),
-    ],
-};
+/// Build an `Enumeration` parameter row of type `E`; use `variables::enumeration!`,
+/// which writes the accessors. `typed` reads the field, only to name `E`.
+pub const fn enumeration_parameter<M, E: Enumeration>(
+    name: &'static str,
+    description: &'static str,
+    typed: fn(&M) -> E,
+    get: fn(&M) -> i32,
+    set: fn(&mut M, i32) -> bool,
+) -> Variable<M> {
+    let _ = typed;
+    Variable {
+        name,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        description,
+        access: Access::Enumeration(EnumerationAccess {
+            choice: E::CHOICE,
+            get,
+            set,
+        }),
+    }
+}
 
-/// The sign function used by the friction law.
-pub static SIGN_FUNCTION: Choice = Choice {
-    type_name: "SignFunction",
-    description: "How sgn(v) of a joint velocity is evaluated",
-    items: &[
-        ("exact", "sgn(v) with sgn(0) = 0"),
-        (
-            "smooth",
-            "tanh(v/sign_epsilon); sgn(a) in the Gaussian amplitude ramped over |a| < sign_accel_epsilon",
-        ),
-    ],
-};
+/// An `Enumeration` parameter row for the model's field `$field` (a path such as
+/// `plant.friction`), whose type is a domain enum implementing [`Enumeration`]: the
+/// enumeration type, its items and the accessors all follow from the field.
+///
+/// ```ignore
+/// enumeration!("friction_model", "Friction law acting on the joints", plant.friction),
+/// ```
+macro_rules! enumeration {
+    ($name:expr, $description:expr, $($field:ident).+) => {
+        $crate::variables::enumeration_parameter(
+            $name,
+            $description,
+            |m| m.$($field).+,
+            |m| $crate::variables::Enumeration::value(m.$($field).+),
+            |m, v| match $crate::variables::Enumeration::from_value(v) {
+                Some(item) => {
+                    m.$($field).+ = item;
+                    true
+                }
+                None => false,
+            },
+        )
+    };
+}
 
-/// The form of the Gaussian reversal term of the full friction law; item `k` is
-/// `scara_models::GaussianForm::ALL[k − 1]`.
-pub static GAUSSIAN_FORM: Choice = Choice {
-    type_name: "GaussianForm",
-    description: "Form of the Gaussian reversal term (17)",
-    items: &[
-        (
-            "odd",
-            "sgn(v) s exp(-(v/v_i)^2): the same friction in both directions",
-        ),
-        (
-            "printed",
-            "s exp(-(v/v_i)^2) as printed in (17): not direction-symmetric",
-        ),
-    ],
-};
-
-/// The control law of the controller FMU.
-pub static CONTROL_LAW: Choice = Choice {
-    type_name: "ControlLaw",
-    description: "Control law",
-    items: &[
-        ("PID", "PID: tau = -(Kp e + Ki int(e) + Kd de)"),
-        ("MPD", "Model-based PD: (28) without its robust term"),
-        ("NRC", "The paper's robust controller, (28)-(30)"),
-    ],
-};
-
-/// The reference signal of the reference FMU.
-pub static REFERENCE_KIND: Choice = Choice {
-    type_name: "ReferenceKind",
-    description: "Reference signal",
-    items: &[
-        (
-            "step",
-            "Step (52) from step_initial to step_target at step_time",
-        ),
-        (
-            "sinusoid",
-            "Sinusoid (53): offset + amplitude sin(omega t + phase)",
-        ),
-        ("fourier", "Finite Fourier series (excitation trajectory)"),
-    ],
-};
-
-/// Every enumeration type, in declaration order.
-pub static CHOICES: [&Choice; 5] = [
-    &FRICTION_MODEL,
-    &GAUSSIAN_FORM,
-    &SIGN_FUNCTION,
-    &CONTROL_LAW,
-    &REFERENCE_KIND,
-];
+pub(crate) use enumeration;

@@ -132,6 +132,36 @@ pub enum SignFunction {
     },
 }
 
+/// Which of the two sign functions, without its scales: what an FMU or a file chooses by
+/// name, with ε and ε_a given beside it ([`SignFunction::of_kind`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SignFunctionKind {
+    /// [`SignFunction::Exact`].
+    Exact,
+    /// [`SignFunction::Smooth`].
+    #[default]
+    Smooth,
+}
+
+impl SignFunctionKind {
+    /// Both kinds.
+    pub const ALL: [SignFunctionKind; 2] = [SignFunctionKind::Exact, SignFunctionKind::Smooth];
+
+    /// Name used in files and FMUs (`exact`, `smooth`).
+    pub fn name(self) -> &'static str {
+        match self {
+            SignFunctionKind::Exact => "exact",
+            SignFunctionKind::Smooth => "smooth",
+        }
+    }
+
+    /// Parse a name (`exact`, `smooth`).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
 /// The default `ε_a` of the smooth acceleration sign (rad/s²).
 pub const DEFAULT_ACCEL_EPSILON: f64 = 0.5;
 
@@ -203,6 +233,26 @@ impl SignFunction {
         epsilon: Range::new("sign_epsilon", 1e-9, 100.0, Unit::RadPerS),
         accel_epsilon: Range::new("sign_accel_epsilon", 1e-9, 1e4, Unit::RadPerS2),
     };
+
+    /// Which kind this is.
+    pub fn kind(self) -> SignFunctionKind {
+        match self {
+            SignFunction::Exact => SignFunctionKind::Exact,
+            SignFunction::Smooth { .. } => SignFunctionKind::Smooth,
+        }
+    }
+
+    /// The sign function of `kind`; the scales ε (rad/s) and ε_a (rad/s²) are used by the
+    /// smooth one only.
+    pub fn of_kind(kind: SignFunctionKind, epsilon: f64, accel_epsilon: f64) -> Self {
+        match kind {
+            SignFunctionKind::Exact => SignFunction::Exact,
+            SignFunctionKind::Smooth => SignFunction::Smooth {
+                epsilon,
+                accel_epsilon,
+            },
+        }
+    }
 
     /// Check the smooth sign's scales against [`SignFunction::RANGES`].
     pub fn validate(&self) -> Result<(), ModelError> {
@@ -391,6 +441,18 @@ pub fn friction_torque(
 mod tests {
     use super::*;
     use crate::test_support::{golden_rows, rel_close, Lcg};
+
+    #[test]
+    fn a_sign_function_is_its_kind_and_scales() {
+        for sign in [SignFunction::Exact, SignFunction::default()] {
+            assert_eq!(SignFunction::of_kind(sign.kind(), 1e-3, 0.5), sign);
+            assert_eq!(
+                SignFunctionKind::from_name(sign.kind().name()),
+                Some(sign.kind())
+            );
+        }
+        assert_eq!(SignFunction::default().kind(), SignFunctionKind::default());
+    }
 
     /// Both joints of `file` against the full model in `form`, exact sign.
     fn check_golden(file: &str, form: GaussianForm) {

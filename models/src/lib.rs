@@ -40,13 +40,14 @@ pub use control::{
 };
 pub use dynamics::InertiaConstants;
 pub use error::ModelError;
-pub use friction::{FrictionModel, GaussianForm, SignFunction};
+pub use friction::{FrictionModel, GaussianForm, SignFunction, SignFunctionKind};
 pub use metrics::{TrackingMetrics, Window};
 pub use params::{FittedParams, FrictionParams, RobotParams};
 pub use plant::{state, MassUncertainty, Plant, State};
 pub use ranges::short;
 pub use ranges::{Range, Unit};
 pub use reference::{
-    FourierSeries, Reference, ReferenceSample, ReferenceSignal, Sinusoid, Step, TabulatedTrajectory,
+    FourierSeries, Reference, ReferenceKind, ReferenceSample, ReferenceSignal, Sinusoid, Step,
+    TabulatedTrajectory,
 };
 pub use sim::{simulate, StepSettings, Trajectory};

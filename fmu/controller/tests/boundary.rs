@@ -10,10 +10,10 @@ use scara_fmu::FmuModel;
 use scara_models::{ControlInput, ControlLaw, ControlLawKind, Controller, NominalModel};
 
 fn vr(name: &str) -> u32 {
-    ControllerFmu::variables()
-        .iter()
-        .position(|v| v.name == name)
-        .unwrap() as u32
+    ControllerFmu::table()
+        .value_reference(name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+        .0
 }
 
 fn controller(name: &str) -> Fmu {
@@ -194,7 +194,7 @@ fn the_largest_inputs_and_gains_give_finite_torques_under_every_law() {
         assert_eq!(f.set_integer(&[vr("control_law")], &[law]), OK);
         assert_eq!(f.setup(0.0, None), OK);
         assert_eq!(f.enter(), OK);
-        for v in ControllerFmu::variables() {
+        for v in ControllerFmu::table().variables() {
             if let (Some(r), scara_fmu::variables::Causality::Parameter) = (v.range(), v.causality)
             {
                 let vr = vr(v.name);
@@ -207,8 +207,11 @@ fn the_largest_inputs_and_gains_give_finite_torques_under_every_law() {
             let u: Vec<f64> = inputs
                 .iter()
                 .enumerate()
-                .map(|(k, _)| {
-                    let r = ControllerFmu::variables()[k].range().unwrap();
+                .map(|(k, vr)| {
+                    let r = ControllerFmu::table()
+                        .get(scara_fmu::variables::ValueReference(*vr))
+                        .and_then(|v| v.range())
+                        .unwrap();
                     if k < 4 {
                         r.max * signs[0]
                     } else {

@@ -15,10 +15,10 @@ use scara_models::sim::{integrate, rk4_step};
 use scara_models::Plant;
 
 fn vr(name: &str) -> u32 {
-    PlantFmu::variables()
-        .iter()
-        .position(|v| v.name == name)
-        .unwrap_or_else(|| panic!("no variable {name}")) as u32
+    PlantFmu::table()
+        .value_reference(name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+        .0
 }
 
 fn guid() -> String {

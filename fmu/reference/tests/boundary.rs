@@ -10,10 +10,10 @@ use scara_fmu::FmuModel;
 use scara_models::{Reference, Sinusoid, Step};
 
 fn vr(name: &str) -> u32 {
-    ReferenceFmu::variables()
-        .iter()
-        .position(|v| v.name == name)
-        .unwrap() as u32
+    ReferenceFmu::table()
+        .value_reference(name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+        .0
 }
 
 fn reference(name: &str) -> Fmu {

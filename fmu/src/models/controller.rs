@@ -8,29 +8,33 @@ use scara_models::control::{ControlInputRanges, NrcRanges, PdRanges, PidRanges};
 use scara_models::friction::SignRanges;
 use scara_models::params::{FrictionRanges, RobotRanges};
 use scara_models::{
-    ControlInput, ControlLaw, Controller, FrictionParams, ModelBasedPd, NominalModel, Pid,
-    RobotParams, RobustController, SignFunction,
+    ControlInput, ControlLaw, ControlLawKind, Controller, FrictionParams, ModelBasedPd,
+    NominalModel, Pid, ReferenceSample, RobotParams, RobustController, SignFunction,
+    SignFunctionKind,
 };
 use serde::{Deserialize, Serialize};
 
-use super::plant::{
-    finite, friction_from, friction_index, gaussian_from, gaussian_index, sign_fields, sign_from,
-};
+use super::sign_scales;
+use crate::enumerations::item_value;
+use crate::error::FmuModelError;
 use crate::model::FmuModel;
 use crate::variables::{
-    choice, input, output, parameter, Causality, Unit, Variability, Variable, CONTROL_LAW,
-    FRICTION_MODEL, GAUSSIAN_FORM, SIGN_FUNCTION,
+    enumeration, input, output, parameter, Causality, Table, Unit, Variability, Variable,
 };
 
 /// Parameters, inputs and state of the controller FMU.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ControllerFmu {
-    /// 1 PID, 2 MPD, 3 NRC (items of [`CONTROL_LAW`]).
-    pub law_kind: i32,
+    /// Which law runs (the variable `control_law`).
+    #[serde(
+        serialize_with = "item_value::serialize",
+        deserialize_with = "item_value::deserialize::<ControllerFmu, _, _>"
+    )]
+    pub law_kind: ControlLawKind,
     /// PID gains (its `integral` is unused here: the running law holds it).
     pub pid: Pid,
     /// MPD gains and the nominal model (also NRC's PD part); `pd.model.sign` is rebuilt
-    /// from the two fields below.
+    /// from the three sign fields below.
     pub pd: ModelBasedPd,
     /// NRC's ρ (N·m).
     pub rho: f64,
@@ -38,35 +42,109 @@ pub struct ControllerFmu {
     pub gamma: f64,
     /// NRC's ε (N·m·rad/s).
     pub epsilon: f64,
-    /// 1 exact, 2 smooth sign in the nominal friction.
-    pub sign_function: i32,
+    /// The sign function of the nominal friction, exact or smooth with the scales below.
+    #[serde(
+        serialize_with = "item_value::serialize",
+        deserialize_with = "item_value::deserialize::<ControllerFmu, _, _>"
+    )]
+    pub sign_function: SignFunctionKind,
     /// ε of the smooth sign (rad/s).
     pub sign_epsilon: f64,
     /// ε_a of the smooth acceleration sign (rad/s²).
     pub sign_accel_epsilon: f64,
-    /// `[q1, q2, dq1, dq2, qd1, qd2, dqd1, dqd2, ddqd1, ddqd2]`.
-    pub inputs: [f64; 10],
+    /// The measured state and the reference, held since they were last set.
+    pub inputs: ControllerInputs,
     /// The running law, built from the parameters at initialization.
     pub law: ControlLaw,
-    /// Torque for the current inputs and state (N·m).
+    /// Torque for the current inputs and state (N·m), `[tau1, tau2]`.
     pub tau: [f64; 2],
+}
+
+/// The controller's inputs: measured angles and velocities, and the reference with its
+/// first two derivatives. In FMU states they are `[q1, q2, dq1, dq2, qd1, qd2, dqd1, dqd2,
+/// ddqd1, ddqd2]`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "[f64; 10]", into = "[f64; 10]")]
+pub struct ControllerInputs {
+    /// Measured joint 1 angle (rad).
+    pub q1: f64,
+    /// Measured joint 2 angle (rad).
+    pub q2: f64,
+    /// Measured joint 1 velocity (rad/s).
+    pub dq1: f64,
+    /// Measured joint 2 velocity (rad/s).
+    pub dq2: f64,
+    /// Desired joint 1 angle (rad).
+    pub qd1: f64,
+    /// Desired joint 2 angle (rad).
+    pub qd2: f64,
+    /// Desired joint 1 velocity (rad/s).
+    pub dqd1: f64,
+    /// Desired joint 2 velocity (rad/s).
+    pub dqd2: f64,
+    /// Desired joint 1 acceleration (rad/s²).
+    pub ddqd1: f64,
+    /// Desired joint 2 acceleration (rad/s²).
+    pub ddqd2: f64,
+}
+
+impl ControllerInputs {
+    /// What a control law reads.
+    #[inline]
+    pub fn control_input(&self) -> ControlInput {
+        ControlInput {
+            q: Vector2::new(self.q1, self.q2),
+            dq: Vector2::new(self.dq1, self.dq2),
+            reference: ReferenceSample {
+                q: Vector2::new(self.qd1, self.qd2),
+                dq: Vector2::new(self.dqd1, self.dqd2),
+                ddq: Vector2::new(self.ddqd1, self.ddqd2),
+            },
+        }
+    }
+}
+
+impl From<[f64; 10]> for ControllerInputs {
+    fn from([q1, q2, dq1, dq2, qd1, qd2, dqd1, dqd2, ddqd1, ddqd2]: [f64; 10]) -> Self {
+        ControllerInputs {
+            q1,
+            q2,
+            dq1,
+            dq2,
+            qd1,
+            qd2,
+            dqd1,
+            dqd2,
+            ddqd1,
+            ddqd2,
+        }
+    }
+}
+
+impl From<ControllerInputs> for [f64; 10] {
+    fn from(u: ControllerInputs) -> Self {
+        [
+            u.q1, u.q2, u.dq1, u.dq2, u.qd1, u.qd2, u.dqd1, u.dqd2, u.ddqd1, u.ddqd2,
+        ]
+    }
 }
 
 impl Default for ControllerFmu {
     fn default() -> Self {
         let nrc = RobustController::default();
-        let (sign_function, sign_epsilon, sign_accel_epsilon) = sign_fields(nrc.pd.model.sign);
+        let sign = nrc.pd.model.sign;
+        let (sign_epsilon, sign_accel_epsilon) = sign_scales(sign);
         let mut c = Self {
-            law_kind: 3,
+            law_kind: ControlLawKind::Nrc,
             pid: Pid::default(),
             pd: nrc.pd,
             rho: nrc.rho,
             gamma: nrc.gamma,
             epsilon: nrc.epsilon,
-            sign_function,
+            sign_function: sign.kind(),
             sign_epsilon,
             sign_accel_epsilon,
-            inputs: [0.0; 10],
+            inputs: ControllerInputs::default(),
             law: ControlLaw::Nrc(nrc),
             tau: [0.0; 2],
         };
@@ -78,28 +156,24 @@ impl Default for ControllerFmu {
 impl ControllerFmu {
     fn build_law(&self) -> ControlLaw {
         let mut pd = self.pd;
-        pd.model.sign = sign_from(
+        pd.model.sign = SignFunction::of_kind(
             self.sign_function,
             self.sign_epsilon,
             self.sign_accel_epsilon,
         );
         match self.law_kind {
-            1 => ControlLaw::Pid(Pid {
+            ControlLawKind::Pid => ControlLaw::Pid(Pid {
                 integral: Vector2::zeros(),
                 ..self.pid
             }),
-            2 => ControlLaw::Mpd(pd),
-            _ => ControlLaw::Nrc(RobustController {
+            ControlLawKind::Mpd => ControlLaw::Mpd(pd),
+            ControlLawKind::Nrc => ControlLaw::Nrc(RobustController {
                 pd,
                 rho: self.rho,
                 gamma: self.gamma,
                 epsilon: self.epsilon,
             }),
         }
-    }
-
-    fn input(&self) -> ControlInput {
-        ControlInput::from(self.inputs)
     }
 
     /// The nominal model, read-only.
@@ -109,14 +183,14 @@ impl ControllerFmu {
 }
 
 macro_rules! signal {
-    ($range:expr, $i:literal, $desc:literal) => {
+    ($range:expr, $field:ident, $desc:literal) => {
         input(
             $range.name,
             $range,
             Variability::Discrete,
             $desc,
-            |m: &ControllerFmu| m.inputs[$i],
-            |m: &mut ControllerFmu, v| m.inputs[$i] = v,
+            |m: &ControllerFmu| m.inputs.$field,
+            |m: &mut ControllerFmu, v| m.inputs.$field = v,
         )
     };
 }
@@ -151,22 +225,22 @@ const FRICTION: FrictionRanges = FrictionParams::RANGES;
 const SIGN: SignRanges = SignFunction::RANGES;
 
 static VARIABLES: [Variable<ControllerFmu>; 56] = [
-    signal!(IN.q[0], 0, "Measured joint 1 angle"),
-    signal!(IN.q[1], 1, "Measured joint 2 angle"),
-    signal!(IN.dq[0], 2, "Measured joint 1 velocity"),
-    signal!(IN.dq[1], 3, "Measured joint 2 velocity"),
-    signal!(IN.qd[0], 4, "Desired joint 1 angle"),
-    signal!(IN.qd[1], 5, "Desired joint 2 angle"),
-    signal!(IN.dqd[0], 6, "Desired joint 1 velocity"),
-    signal!(IN.dqd[1], 7, "Desired joint 2 velocity"),
-    signal!(IN.ddqd[0], 8, "Desired joint 1 acceleration"),
-    signal!(IN.ddqd[1], 9, "Desired joint 2 acceleration"),
+    signal!(IN.q[0], q1, "Measured joint 1 angle"),
+    signal!(IN.q[1], q2, "Measured joint 2 angle"),
+    signal!(IN.dq[0], dq1, "Measured joint 1 velocity"),
+    signal!(IN.dq[1], dq2, "Measured joint 2 velocity"),
+    signal!(IN.qd[0], qd1, "Desired joint 1 angle"),
+    signal!(IN.qd[1], qd2, "Desired joint 2 angle"),
+    signal!(IN.dqd[0], dqd1, "Desired joint 1 velocity"),
+    signal!(IN.dqd[1], dqd2, "Desired joint 2 velocity"),
+    signal!(IN.ddqd[0], ddqd1, "Desired joint 1 acceleration"),
+    signal!(IN.ddqd[1], ddqd2, "Desired joint 2 acceleration"),
     output("tau1", Causality::Output, Unit::Nm, Variability::Discrete, "Commanded joint 1 torque for the current inputs", |m| m.tau[0]),
     output("tau2", Causality::Output, Unit::Nm, Variability::Discrete, "Commanded joint 2 torque for the current inputs", |m| m.tau[1]),
-    choice("control_law", &CONTROL_LAW, "Control law (PID, MPD or NRC)", |m| m.law_kind, |m, v| m.law_kind = v),
-    choice("compensation", &FRICTION_MODEL, "Friction law compensated in the nominal model (MPD, NRC)", |m| friction_index(m.pd.model.compensation), |m, v| m.pd.model.compensation = friction_from(v)),
-    choice("gaussian", &GAUSSIAN_FORM, "Form of the Gaussian reversal term in the compensated friction", |m| gaussian_index(m.pd.model.robot.friction.gaussian), |m, v| m.pd.model.robot.friction.gaussian = gaussian_from(v)),
-    choice("sign_function", &SIGN_FUNCTION, "Sign function of the compensated friction (smooth: tanh(v/sign_epsilon), sgn(a) ramped over sign_accel_epsilon)", |m| m.sign_function, |m, v| m.sign_function = v),
+    enumeration!("control_law", "Control law (PID, MPD or NRC)", law_kind),
+    enumeration!("compensation", "Friction law compensated in the nominal model (MPD, NRC)", pd.model.compensation),
+    enumeration!("gaussian", "Form of the Gaussian reversal term in the compensated friction", pd.model.robot.friction.gaussian),
+    enumeration!("sign_function", "Sign function of the compensated friction (smooth: tanh(v/sign_epsilon), sgn(a) ramped over sign_accel_epsilon)", sign_function),
     gain!(SIGN.epsilon, sign_epsilon, "Velocity scale of the smooth sign function"),
     gain!(SIGN.accel_epsilon, sign_accel_epsilon, "Half-width of the smooth acceleration sign's ramp in the Gaussian amplitude"),
     gain!(PID.kp[0], pid.kp[0], "PID proportional gain, joint 1"),
@@ -205,8 +279,8 @@ static VARIABLES: [Variable<ControllerFmu>; 56] = [
     gain!(FRICTION.d, pd.model.robot.friction.d, "Nominal model: Gaussian-width coefficient of the acceleration sign"),
     gain!(FRICTION.c, pd.model.robot.friction.c, "Nominal model: Gaussian-width coefficient of the velocity sign"),
     gain!(FRICTION.l, pd.model.robot.friction.l, "Nominal model: share of Coulomb friction in the Gaussian amplitude"),
-    output("e1", Causality::Local, Unit::Rad, Variability::Discrete, "Tracking error q1 - qd1 of the current inputs", |m| m.inputs[0] - m.inputs[4]),
-    output("e2", Causality::Local, Unit::Rad, Variability::Discrete, "Tracking error q2 - qd2 of the current inputs", |m| m.inputs[1] - m.inputs[5]),
+    output("e1", Causality::Local, Unit::Rad, Variability::Discrete, "Tracking error q1 - qd1 of the current inputs", |m| m.inputs.q1 - m.inputs.qd1),
+    output("e2", Causality::Local, Unit::Rad, Variability::Discrete, "Tracking error q2 - qd2 of the current inputs", |m| m.inputs.q2 - m.inputs.qd2),
 ];
 
 impl FmuModel for ControllerFmu {
@@ -215,55 +289,54 @@ impl FmuModel for ControllerFmu {
         "PID, model-based PD and the robust controller NRC of the SCARA paper, sampled with a zero-order hold";
     const DIRECT_FEEDTHROUGH: bool = true;
 
-    fn variables() -> &'static [Variable<Self>] {
-        &VARIABLES
+    fn table() -> Table<Self> {
+        Table::new(&VARIABLES)
     }
 
     fn with_defaults() -> Self {
         Self::default()
     }
 
-    fn validate(&self) -> Result<(), String> {
-        self.build_law().validate().map_err(|e| e.to_string())
+    fn validate(&self) -> Result<(), FmuModelError> {
+        Ok(self.build_law().validate()?)
     }
 
-    fn check_state(&self, _time: f64) -> Result<(), String> {
+    fn check_state(&self, _time: f64) -> Result<(), FmuModelError> {
         // The running law must be the one the parameters build, up to PID's integral,
         // which must be in range.
         let mut expected = self.build_law();
         if let (ControlLaw::Pid(running), ControlLaw::Pid(built)) = (&self.law, &mut expected) {
             for (range, value) in Pid::RANGES.integral.iter().zip(running.integral.iter()) {
-                range.check(*value).map_err(|e| e.to_string())?;
+                range.check(*value)?;
             }
             built.integral = running.integral;
         }
         if self.law != expected {
-            return Err(
-                "the running control law does not match the controller's parameters".into(),
-            );
+            return Err(FmuModelError::Inconsistent(
+                "the running control law does not match the controller's parameters",
+            ));
         }
-        finite("tau", &self.tau)
+        Ok(())
     }
 
     fn start(&mut self, _start_time: f64) {
         self.law = self.build_law();
     }
 
-    fn update_outputs(&mut self) -> Result<(), String> {
-        let tau = self.law.torque(&self.input());
+    fn update_outputs(&mut self) {
+        let tau = self.law.torque(&self.inputs.control_input());
         self.tau = [tau[0], tau[1]];
-        finite("tau", &self.tau).map_err(|e| format!("the commanded torque is not finite ({e})"))
     }
 
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), FmuModelError> {
         // Only PID has a state (MPD and NRC advance nothing); a step that would take its
         // integral out of range is not taken.
         if let ControlLaw::Pid(p) = &mut self.law {
             let before = p.integral;
-            p.advance(&ControlInput::from(self.inputs), h);
+            p.advance(&self.inputs.control_input(), h);
             if let Err(e) = p.validate() {
                 p.integral = before;
-                return Err(e.to_string());
+                return Err(e.into());
             }
         }
         Ok(())

@@ -7,3 +7,23 @@ pub mod reference;
 pub use controller::ControllerFmu;
 pub use plant::PlantFmu;
 pub use reference::ReferenceFmu;
+
+use scara_models::SignFunction;
+
+/// `(sign_epsilon, sign_accel_epsilon)` of a sign function; the exact one keeps the
+/// default scales, for a later switch to smooth.
+pub(crate) fn sign_scales(sign: SignFunction) -> (f64, f64) {
+    match sign {
+        SignFunction::Smooth {
+            epsilon,
+            accel_epsilon,
+        } => (epsilon, accel_epsilon),
+        SignFunction::Exact => match SignFunction::default() {
+            SignFunction::Smooth {
+                epsilon,
+                accel_epsilon,
+            } => (epsilon, accel_epsilon),
+            SignFunction::Exact => (1e-3, scara_models::friction::DEFAULT_ACCEL_EPSILON),
+        },
+    }
+}

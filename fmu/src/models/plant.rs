@@ -3,101 +3,96 @@
 
 use nalgebra::Vector2;
 use scara_models::friction::SignRanges;
-use scara_models::plant::{state, State};
-use scara_models::ranges::{short, ANGLE, VELOCITY};
+use scara_models::plant::{angles, filtered_accelerations, state, velocities, State};
+use scara_models::ranges::{ANGLE, VELOCITY};
 use scara_models::sim::{integrate, rk4_step};
 use scara_models::{
-    FrictionModel, FrictionParams, GaussianForm, MassUncertainty, Plant, Range, RobotParams,
-    SignFunction, StepSettings,
+    FrictionParams, MassUncertainty, Plant, Range, RobotParams, SignFunction, SignFunctionKind,
+    StepSettings,
 };
 use serde::{Deserialize, Serialize};
 
+use super::sign_scales;
+use crate::enumerations::item_value;
+use crate::error::FmuModelError;
 use crate::model::FmuModel;
 use crate::variables::{
-    choice, input, output, parameter, Causality, Unit, Variability, Variable, FRICTION_MODEL,
-    GAUSSIAN_FORM, SIGN_FUNCTION,
+    enumeration, input, output, parameter, Causality, Table, Unit, Variability, Variable,
 };
 
 /// Parameters, inputs and states of the plant FMU.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlantFmu {
-    /// True parameters; `plant.sign` is rebuilt from the two fields below.
+    /// True parameters; `plant.sign` is rebuilt from the three fields below.
     pub plant: Plant,
-    /// 1 exact, 2 smooth (items of [`SIGN_FUNCTION`]).
-    pub sign_function: i32,
+    /// The sign function of the friction law, exact or smooth with the scales below.
+    #[serde(
+        serialize_with = "item_value::serialize",
+        deserialize_with = "item_value::deserialize::<PlantFmu, _, _>"
+    )]
+    pub sign_function: SignFunctionKind,
     /// ε of the smooth sign (rad/s).
     pub sign_epsilon: f64,
     /// ε_a of the smooth acceleration sign (rad/s²).
     pub sign_accel_epsilon: f64,
-    /// Initial `[q1, q2, dq1, dq2]` (rad, rad/s).
-    pub x_start: [f64; 4],
+    /// The state the plant starts from.
+    #[serde(rename = "x_start")]
+    pub start: StartState,
     /// RK4 step inside a communication step (s).
     pub internal_step: f64,
-    /// Joint torques held over the step (N·m).
+    /// Joint torques held over the step (N·m), `[tau1, tau2]`.
     pub tau: [f64; 2],
-    /// Current state `[q1, q2, dq1, dq2, af1, af2]`.
+    /// Current state `[q1, q2, dq1, dq2, af1, af2]` (`scara_models::plant::State`).
     pub x: State,
 }
 
-pub(crate) fn sign_from(kind: i32, epsilon: f64, accel_epsilon: f64) -> SignFunction {
-    if kind == 1 {
-        SignFunction::Exact
-    } else {
-        SignFunction::Smooth {
-            epsilon,
-            accel_epsilon,
-        }
+/// The plant's initial state (parameters `q1_start` … `dq2_start`). In FMU states it is
+/// `[q1, q2, dq1, dq2]`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "[f64; 4]", into = "[f64; 4]")]
+pub struct StartState {
+    /// Joint 1 angle (rad).
+    pub q1: f64,
+    /// Joint 2 angle (rad).
+    pub q2: f64,
+    /// Joint 1 velocity (rad/s).
+    pub dq1: f64,
+    /// Joint 2 velocity (rad/s).
+    pub dq2: f64,
+}
+
+impl StartState {
+    /// The plant state it starts: these angles and velocities, filtered accelerations 0.
+    pub fn state(&self) -> State {
+        state(
+            Vector2::new(self.q1, self.q2),
+            Vector2::new(self.dq1, self.dq2),
+        )
     }
 }
 
-/// `(sign_function, sign_epsilon, sign_accel_epsilon)` of a sign function; the exact one
-/// keeps the default scales for a later switch to smooth.
-pub(crate) fn sign_fields(sign: SignFunction) -> (i32, f64, f64) {
-    match sign {
-        SignFunction::Exact => match SignFunction::default() {
-            SignFunction::Smooth {
-                epsilon,
-                accel_epsilon,
-            } => (1, epsilon, accel_epsilon),
-            SignFunction::Exact => (1, 1e-3, scara_models::friction::DEFAULT_ACCEL_EPSILON),
-        },
-        SignFunction::Smooth {
-            epsilon,
-            accel_epsilon,
-        } => (2, epsilon, accel_epsilon),
+impl From<[f64; 4]> for StartState {
+    fn from([q1, q2, dq1, dq2]: [f64; 4]) -> Self {
+        StartState { q1, q2, dq1, dq2 }
     }
 }
 
-pub(crate) fn gaussian_index(form: GaussianForm) -> i32 {
-    GaussianForm::ALL
-        .iter()
-        .position(|f| *f == form)
-        .unwrap_or(0) as i32
-        + 1
-}
-
-pub(crate) fn gaussian_from(index: i32) -> GaussianForm {
-    GaussianForm::ALL[(index.clamp(1, 2) - 1) as usize]
-}
-
-pub(crate) fn friction_index(m: FrictionModel) -> i32 {
-    FrictionModel::ALL.iter().position(|f| *f == m).unwrap_or(3) as i32 + 1
-}
-
-pub(crate) fn friction_from(index: i32) -> FrictionModel {
-    FrictionModel::ALL[(index.clamp(1, 4) - 1) as usize]
+impl From<StartState> for [f64; 4] {
+    fn from(s: StartState) -> Self {
+        [s.q1, s.q2, s.dq1, s.dq2]
+    }
 }
 
 impl Default for PlantFmu {
     fn default() -> Self {
         let plant = Plant::default();
-        let (sign_function, sign_epsilon, sign_accel_epsilon) = sign_fields(plant.sign);
+        let (sign_epsilon, sign_accel_epsilon) = sign_scales(plant.sign);
         Self {
             plant,
-            sign_function,
+            sign_function: plant.sign.kind(),
             sign_epsilon,
             sign_accel_epsilon,
-            x_start: [0.0; 4],
+            start: StartState::default(),
             internal_step: 1e-4,
             tau: [0.0; 2],
             x: State::zeros(),
@@ -142,12 +137,10 @@ macro_rules! uncertainty {
 }
 
 const TAU: [Range; 2] = Plant::RANGES.tau;
-const X_START: [Range; 4] = [
-    ANGLE.named("q1_start"),
-    ANGLE.named("q2_start"),
-    VELOCITY.named("dq1_start"),
-    VELOCITY.named("dq2_start"),
-];
+const Q1_START: Range = ANGLE.named("q1_start");
+const Q2_START: Range = ANGLE.named("q2_start");
+const DQ1_START: Range = VELOCITY.named("dq1_start");
+const DQ2_START: Range = VELOCITY.named("dq2_start");
 const SIGN: SignRanges = SignFunction::RANGES;
 
 /// The range of `internal_step`: the RK4 step of [`StepSettings::RANGES`], whose floor
@@ -164,12 +157,12 @@ pub const MAX_INTERNAL_STEPS: u64 = 100_000;
 static VARIABLES: [Variable<PlantFmu>; 45] = [
     input(TAU[0].name, TAU[0], Variability::Continuous, "Joint 1 torque, held over the step", |m| m.tau[0], |m, v| m.tau[0] = v),
     input(TAU[1].name, TAU[1], Variability::Continuous, "Joint 2 torque, held over the step", |m| m.tau[1], |m, v| m.tau[1] = v),
-    output("q1", Causality::Output, Unit::Rad, Variability::Continuous, "Joint 1 angle", |m| m.x[0]),
-    output("q2", Causality::Output, Unit::Rad, Variability::Continuous, "Joint 2 angle", |m| m.x[1]),
-    output("dq1", Causality::Output, Unit::RadPerS, Variability::Continuous, "Joint 1 velocity", |m| m.x[2]),
-    output("dq2", Causality::Output, Unit::RadPerS, Variability::Continuous, "Joint 2 velocity", |m| m.x[3]),
-    output("af1", Causality::Local, Unit::RadPerS2, Variability::Continuous, "Joint 1 filtered acceleration read by the Gaussian friction term", |m| m.x[4]),
-    output("af2", Causality::Local, Unit::RadPerS2, Variability::Continuous, "Joint 2 filtered acceleration read by the Gaussian friction term", |m| m.x[5]),
+    output("q1", Causality::Output, Unit::Rad, Variability::Continuous, "Joint 1 angle", |m| angles(&m.x)[0]),
+    output("q2", Causality::Output, Unit::Rad, Variability::Continuous, "Joint 2 angle", |m| angles(&m.x)[1]),
+    output("dq1", Causality::Output, Unit::RadPerS, Variability::Continuous, "Joint 1 velocity", |m| velocities(&m.x)[0]),
+    output("dq2", Causality::Output, Unit::RadPerS, Variability::Continuous, "Joint 2 velocity", |m| velocities(&m.x)[1]),
+    output("af1", Causality::Local, Unit::RadPerS2, Variability::Continuous, "Joint 1 filtered acceleration read by the Gaussian friction term", |m| filtered_accelerations(&m.x)[0]),
+    output("af2", Causality::Local, Unit::RadPerS2, Variability::Continuous, "Joint 2 filtered acceleration read by the Gaussian friction term", |m| filtered_accelerations(&m.x)[1]),
     robot!(m1, "Nominal mass of link 1, centre of mass at c1 from O"),
     robot!(m2, "Nominal mass of link 2, centre of mass at c2 from A"),
     robot!(m3, "Mass of the joint-2 motor, at l3 from O"),
@@ -192,9 +185,9 @@ static VARIABLES: [Variable<PlantFmu>; 45] = [
     friction!(d, "Gaussian-width coefficient of the acceleration sign, (17)"),
     friction!(c, "Gaussian-width coefficient of the velocity sign, (17)"),
     friction!(l, "Share of Coulomb friction in the Gaussian amplitude, (17)"),
-    choice("friction_model", &FRICTION_MODEL, "Friction law acting on the joints", |m| friction_index(m.plant.friction), |m, v| m.plant.friction = friction_from(v)),
-    choice("gaussian", &GAUSSIAN_FORM, "Form of the Gaussian reversal term of the full friction law", |m| gaussian_index(m.plant.robot.friction.gaussian), |m, v| m.plant.robot.friction.gaussian = gaussian_from(v)),
-    choice("sign_function", &SIGN_FUNCTION, "Sign function of the friction law (smooth: tanh(v/sign_epsilon), sgn(a) ramped over sign_accel_epsilon)", |m| m.sign_function, |m, v| m.sign_function = v),
+    enumeration!("friction_model", "Friction law acting on the joints", plant.friction),
+    enumeration!("gaussian", "Form of the Gaussian reversal term of the full friction law", plant.robot.friction.gaussian),
+    enumeration!("sign_function", "Sign function of the friction law (smooth: tanh(v/sign_epsilon), sgn(a) ramped over sign_accel_epsilon)", sign_function),
     parameter(SIGN.epsilon.name, SIGN.epsilon, "Velocity scale of the smooth sign function", |m| m.sign_epsilon, |m, v| m.sign_epsilon = v),
     parameter(SIGN.accel_epsilon.name, SIGN.accel_epsilon, "Half-width of the smooth acceleration sign's ramp in the Gaussian amplitude", |m| m.sign_accel_epsilon, |m, v| m.sign_accel_epsilon = v),
     uncertainty!(dm1, "Amplitude of the mass uncertainty of link 1, dm1 sin(dm_omega t)"),
@@ -202,10 +195,10 @@ static VARIABLES: [Variable<PlantFmu>; 45] = [
     uncertainty!(dm4, "Amplitude of the mass uncertainty of the end components, dm4 sin(dm_omega t)"),
     uncertainty!(omega, "Angular frequency of the mass uncertainty"),
     parameter(Plant::RANGES.accel_filter_tau.name, Plant::RANGES.accel_filter_tau, "Time constant of the acceleration filter read by the Gaussian friction term", |m| m.plant.accel_filter_tau, |m, v| m.plant.accel_filter_tau = v),
-    parameter(X_START[0].name, X_START[0], "Initial joint 1 angle", |m| m.x_start[0], |m, v| m.x_start[0] = v),
-    parameter(X_START[1].name, X_START[1], "Initial joint 2 angle", |m| m.x_start[1], |m, v| m.x_start[1] = v),
-    parameter(X_START[2].name, X_START[2], "Initial joint 1 velocity", |m| m.x_start[2], |m, v| m.x_start[2] = v),
-    parameter(X_START[3].name, X_START[3], "Initial joint 2 velocity", |m| m.x_start[3], |m, v| m.x_start[3] = v),
+    parameter(Q1_START.name, Q1_START, "Initial joint 1 angle", |m| m.start.q1, |m, v| m.start.q1 = v),
+    parameter(Q2_START.name, Q2_START, "Initial joint 2 angle", |m| m.start.q2, |m, v| m.start.q2 = v),
+    parameter(DQ1_START.name, DQ1_START, "Initial joint 1 velocity", |m| m.start.dq1, |m, v| m.start.dq1 = v),
+    parameter(DQ2_START.name, DQ2_START, "Initial joint 2 velocity", |m| m.start.dq2, |m, v| m.start.dq2 = v),
     parameter(INTERNAL_STEP.name, INTERNAL_STEP, "RK4 step inside a communication step; a step that is not a multiple ends with a shorter substep; at most 1e5 RK4 steps per communication step", |m| m.internal_step, |m, v| m.internal_step = v),
 ];
 
@@ -215,59 +208,48 @@ impl FmuModel for PlantFmu {
         "Two-joint SCARA arm with modified Stribeck friction and mass uncertainty (RK4 inside)";
     const DIRECT_FEEDTHROUGH: bool = false;
 
-    fn variables() -> &'static [Variable<Self>] {
-        &VARIABLES
+    fn table() -> Table<Self> {
+        Table::new(&VARIABLES)
     }
 
     fn with_defaults() -> Self {
         Self::default()
     }
 
-    fn validate(&self) -> Result<(), String> {
-        self.true_plant().validate().map_err(|e| e.to_string())?;
-        INTERNAL_STEP
-            .check(self.internal_step)
-            .map_err(|e| e.to_string())
+    fn validate(&self) -> Result<(), FmuModelError> {
+        self.true_plant().validate()?;
+        Ok(INTERNAL_STEP.check(self.internal_step)?)
     }
 
-    fn check_state(&self, _time: f64) -> Result<(), String> {
-        if self.plant.sign != self.true_plant().sign {
-            return Err(
+    fn check_state(&self, _time: f64) -> Result<(), FmuModelError> {
+        if self.plant.sign != self.sign() {
+            return Err(FmuModelError::Inconsistent(
                 "the plant's sign function does not match sign_function, sign_epsilon and \
-                 sign_accel_epsilon"
-                    .into(),
-            );
-        }
-        finite("x", self.x.as_slice())
-    }
-
-    fn start(&mut self, _start_time: f64) {
-        self.plant.sign = self.true_plant().sign;
-        let [q1, q2, dq1, dq2] = self.x_start;
-        self.x = state(Vector2::new(q1, q2), Vector2::new(dq1, dq2));
-    }
-
-    fn check_step(&self, h: f64) -> Result<(), String> {
-        let steps = self.internal_steps(h);
-        if steps > MAX_INTERNAL_STEPS as f64 {
-            let steps = if steps.is_finite() {
-                short(steps)
-            } else {
-                format!("more than {}", short(f64::MAX))
-            };
-            return Err(format!(
-                "communicationStepSize {} s would take {steps} RK4 steps of internal_step {} \
-                 s; one step may take at most {MAX_INTERNAL_STEPS} (a communication step of \
-                 up to {} s)",
-                short(h),
-                short(self.internal_step),
-                short(MAX_INTERNAL_STEPS as f64 * self.internal_step)
+                 sign_accel_epsilon",
             ));
         }
         Ok(())
     }
 
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+    fn start(&mut self, _start_time: f64) {
+        self.plant.sign = self.sign();
+        self.x = self.start.state();
+    }
+
+    fn check_step(&self, h: f64) -> Result<(), FmuModelError> {
+        let rk4_steps = self.internal_steps(h);
+        if rk4_steps > MAX_INTERNAL_STEPS as f64 {
+            return Err(FmuModelError::TooManySteps {
+                step: h,
+                rk4_steps,
+                internal_step: self.internal_step,
+                max: MAX_INTERNAL_STEPS,
+            });
+        }
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuModelError> {
         let tau = Vector2::from(self.tau);
         let ratio = h / self.internal_step;
         let n = ratio.round();
@@ -299,27 +281,28 @@ impl FmuModel for PlantFmu {
             self.x = x;
             Ok(())
         } else {
-            Err(format!(
-                "the plant state is no longer finite at t = {} s (tau = [{}, {}] N.m); the \
-                 step is not taken",
-                short(t + h),
-                short(self.tau[0]),
-                short(self.tau[1])
-            ))
+            Err(FmuModelError::Diverged {
+                time: t + h,
+                tau: self.tau,
+            })
         }
     }
 }
 
 impl PlantFmu {
-    /// The plant as it runs: `plant` with its sign function built from `sign_function`,
-    /// `sign_epsilon` and `sign_accel_epsilon`.
+    /// The sign function `sign_function`, `sign_epsilon` and `sign_accel_epsilon` give.
+    pub fn sign(&self) -> SignFunction {
+        SignFunction::of_kind(
+            self.sign_function,
+            self.sign_epsilon,
+            self.sign_accel_epsilon,
+        )
+    }
+
+    /// The plant as it runs: `plant` with [`PlantFmu::sign`].
     pub fn true_plant(&self) -> Plant {
         Plant {
-            sign: sign_from(
-                self.sign_function,
-                self.sign_epsilon,
-                self.sign_accel_epsilon,
-            ),
+            sign: self.sign(),
             ..self.plant
         }
     }
@@ -334,13 +317,5 @@ impl PlantFmu {
         } else {
             ratio.floor() + 1.0
         }
-    }
-}
-
-/// `Ok` if every value of `values` (named `name` in the message) is finite.
-pub(crate) fn finite(name: &str, values: &[f64]) -> Result<(), String> {
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(i) => Err(format!("{name}[{i}] = {} is not finite", short(values[i]))),
     }
 }

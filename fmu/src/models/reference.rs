@@ -2,16 +2,14 @@
 //! current communication point.
 
 use nalgebra::Vector2;
-use scara_models::ranges::short;
 use scara_models::reference::{FourierRanges, SinusoidRanges, StepRanges};
-use scara_models::{FourierSeries, Reference, ReferenceSample, Sinusoid, Step};
+use scara_models::{FourierSeries, Reference, ReferenceKind, ReferenceSample, Sinusoid, Step};
 use serde::{Deserialize, Serialize};
 
-use super::plant::finite;
+use crate::enumerations::item_value;
+use crate::error::FmuModelError;
 use crate::model::FmuModel;
-use crate::variables::{
-    choice, output, parameter, Causality, Unit, Variability, Variable, REFERENCE_KIND,
-};
+use crate::variables::{enumeration, output, parameter, Causality, Table, Unit, Variability, Variable};
 
 /// Harmonics per joint of the Fourier-series reference.
 pub const HARMONICS: usize = 5;
@@ -19,8 +17,12 @@ pub const HARMONICS: usize = 5;
 /// Parameters and time of the reference FMU.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReferenceFmu {
-    /// 1 step, 2 sinusoid, 3 Fourier series (items of [`REFERENCE_KIND`]).
-    pub kind: i32,
+    /// Which signal is output (the variable `reference`).
+    #[serde(
+        serialize_with = "item_value::serialize",
+        deserialize_with = "item_value::deserialize::<ReferenceFmu, _, _>"
+    )]
+    pub kind: ReferenceKind,
     /// The step.
     pub step: Step,
     /// The sinusoid.
@@ -35,14 +37,65 @@ pub struct ReferenceFmu {
     pub fourier_b: [[f64; HARMONICS]; 2],
     /// Current time (s).
     pub time: f64,
-    /// `[qd1, qd2, dqd1, dqd2, ddqd1, ddqd2]` at `time`.
-    pub out: [f64; 6],
+    /// The reference at `time`.
+    pub out: ReferenceOutputs,
+}
+
+/// The reference's outputs: desired angles, velocities and accelerations. In FMU states
+/// they are `[qd1, qd2, dqd1, dqd2, ddqd1, ddqd2]`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "[f64; 6]", into = "[f64; 6]")]
+pub struct ReferenceOutputs {
+    /// Desired joint 1 angle (rad).
+    pub qd1: f64,
+    /// Desired joint 2 angle (rad).
+    pub qd2: f64,
+    /// Desired joint 1 velocity (rad/s).
+    pub dqd1: f64,
+    /// Desired joint 2 velocity (rad/s).
+    pub dqd2: f64,
+    /// Desired joint 1 acceleration (rad/s²).
+    pub ddqd1: f64,
+    /// Desired joint 2 acceleration (rad/s²).
+    pub ddqd2: f64,
+}
+
+impl From<ReferenceSample> for ReferenceOutputs {
+    fn from(r: ReferenceSample) -> Self {
+        ReferenceOutputs {
+            qd1: r.q[0],
+            qd2: r.q[1],
+            dqd1: r.dq[0],
+            dqd2: r.dq[1],
+            ddqd1: r.ddq[0],
+            ddqd2: r.ddq[1],
+        }
+    }
+}
+
+impl From<[f64; 6]> for ReferenceOutputs {
+    fn from([qd1, qd2, dqd1, dqd2, ddqd1, ddqd2]: [f64; 6]) -> Self {
+        ReferenceOutputs {
+            qd1,
+            qd2,
+            dqd1,
+            dqd2,
+            ddqd1,
+            ddqd2,
+        }
+    }
+}
+
+impl From<ReferenceOutputs> for [f64; 6] {
+    fn from(r: ReferenceOutputs) -> Self {
+        [r.qd1, r.qd2, r.dqd1, r.dqd2, r.ddqd1, r.ddqd2]
+    }
 }
 
 impl Default for ReferenceFmu {
     fn default() -> Self {
         Self {
-            kind: 2,
+            kind: ReferenceKind::Sinusoid,
             step: Step::default(),
             sine: Sinusoid::default(),
             fourier_omega: 0.5,
@@ -50,7 +103,7 @@ impl Default for ReferenceFmu {
             fourier_a: [[0.0; HARMONICS]; 2],
             fourier_b: [[0.0; HARMONICS]; 2],
             time: 0.0,
-            out: [0.0; 6],
+            out: ReferenceOutputs::default(),
         }
     }
 }
@@ -68,9 +121,9 @@ impl ReferenceFmu {
     /// The reference at `t` (s) under the current parameters.
     pub fn sample(&self, t: f64) -> ReferenceSample {
         match self.kind {
-            1 => self.step.sample(t),
-            3 => self.fourier().sample(t),
-            _ => self.sine.sample(t),
+            ReferenceKind::Step => self.step.sample(t),
+            ReferenceKind::Sinusoid => self.sine.sample(t),
+            ReferenceKind::Fourier => self.fourier().sample(t),
         }
     }
 }
@@ -114,14 +167,14 @@ const SINE: SinusoidRanges = Sinusoid::RANGES;
 const FOURIER: FourierRanges = FourierSeries::RANGES;
 
 macro_rules! out {
-    ($name:literal, $i:literal, $unit:expr, $desc:literal) => {
+    ($name:literal, $field:ident, $unit:expr, $desc:literal) => {
         output(
             $name,
             Causality::Output,
             $unit,
             Variability::Discrete,
             $desc,
-            |m: &ReferenceFmu| m.out[$i],
+            |m: &ReferenceFmu| m.out.$field,
         )
     };
 }
@@ -129,46 +182,44 @@ macro_rules! out {
 static VARIABLES: [Variable<ReferenceFmu>; 43] = [
     out!(
         "qd1",
-        0,
+        qd1,
         Unit::Rad,
         "Desired joint 1 angle at the current communication point"
     ),
     out!(
         "qd2",
-        1,
+        qd2,
         Unit::Rad,
         "Desired joint 2 angle at the current communication point"
     ),
     out!(
         "dqd1",
-        2,
+        dqd1,
         Unit::RadPerS,
         "Desired joint 1 velocity at the current communication point"
     ),
     out!(
         "dqd2",
-        3,
+        dqd2,
         Unit::RadPerS,
         "Desired joint 2 velocity at the current communication point"
     ),
     out!(
         "ddqd1",
-        4,
+        ddqd1,
         Unit::RadPerS2,
         "Desired joint 1 acceleration at the current communication point"
     ),
     out!(
         "ddqd2",
-        5,
+        ddqd2,
         Unit::RadPerS2,
         "Desired joint 2 acceleration at the current communication point"
     ),
-    choice(
+    enumeration!(
         "reference",
-        &REFERENCE_KIND,
         "Reference signal (step, sinusoid or Fourier series)",
-        |m| m.kind,
-        |m, v| m.kind = v,
+        kind
     ),
     p!(
         STEP.initial[0],
@@ -378,46 +429,42 @@ impl FmuModel for ReferenceFmu {
         "Reference trajectory (step, sinusoid or Fourier series) with its first two derivatives";
     const DIRECT_FEEDTHROUGH: bool = false;
 
-    fn variables() -> &'static [Variable<Self>] {
-        &VARIABLES
+    fn table() -> Table<Self> {
+        Table::new(&VARIABLES)
     }
 
     fn with_defaults() -> Self {
         Self::default()
     }
 
-    fn validate(&self) -> Result<(), String> {
-        match self.kind {
-            1 => self.step.validate(),
-            3 => self.fourier().validate(),
-            _ => self.sine.validate(),
-        }
-        .map_err(|e| e.to_string())
+    fn validate(&self) -> Result<(), FmuModelError> {
+        Ok(match self.kind {
+            ReferenceKind::Step => self.step.validate(),
+            ReferenceKind::Sinusoid => self.sine.validate(),
+            ReferenceKind::Fourier => self.fourier().validate(),
+        }?)
     }
 
-    fn check_state(&self, time: f64) -> Result<(), String> {
+    fn check_state(&self, time: f64) -> Result<(), FmuModelError> {
         // The reference keeps its own copy of the instance's time (see `do_step`).
         if self.time.to_bits() != time.to_bits() {
-            return Err(format!(
-                "the reference's time {} s is not the instance's time {} s",
-                short(self.time),
-                short(time)
-            ));
+            return Err(FmuModelError::TimeMismatch {
+                own: self.time,
+                instance: time,
+            });
         }
-        finite("out", &self.out)
+        Ok(())
     }
 
     fn start(&mut self, start_time: f64) {
         self.time = start_time;
     }
 
-    fn update_outputs(&mut self) -> Result<(), String> {
-        let r = self.sample(self.time);
-        self.out = [r.q[0], r.q[1], r.dq[0], r.dq[1], r.ddq[0], r.ddq[1]];
-        finite("out", &self.out).map_err(|e| format!("the reference is not finite ({e})"))
+    fn update_outputs(&mut self) {
+        self.out = self.sample(self.time).into();
     }
 
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuModelError> {
         self.time = t + h;
         Ok(())
     }

@@ -1,6 +1,6 @@
 //! One FMU instance, in safe Rust: the FMI 2.0 co-simulation state machine, get/set through
-//! the variable table, communication steps, and FMU state snapshots. The C boundary
-//! (`export`) only checks pointers, builds slices and calls these methods.
+//! the variable table and communication steps here, FMU state snapshots in [`states`]. The
+//! C boundary (`export`) only checks pointers, builds slices and calls these methods.
 //!
 //! What the instance guarantees, whatever the calls: every parameter and input stays in
 //! its range (`fmi2SetReal`, the start-value file and restored states are checked against
@@ -11,17 +11,21 @@
 //! `fmi2Error`, and the instance then refuses steps until `fmi2Reset` (or `fmi2SetFMUstate`
 //! to a good state).
 
+mod states;
+
 use std::collections::HashMap;
-use std::ffi::c_void;
 
 use scara_models::ranges::{short, TIME};
-use serde::de::IgnoredAny;
 use serde::{Deserialize, Serialize};
 
 use crate::description;
-use crate::error::FmuError;
+use crate::error::{FmuError, FmuModelError};
 use crate::model::FmuModel;
-use crate::variables::{Access, Causality, Variable};
+use crate::variables::{
+    Access, Causality, EnumerationAccess, RealAccess, ValueReference, Variable, VariableType,
+};
+
+pub use states::{check_snapshot, Snapshot, StateHandle};
 
 /// The states of the FMI 2.0 co-simulation state machine that this FMU can be in
 /// (`fmi2DoStep` is synchronous, so there is no step-in-progress state).
@@ -97,7 +101,7 @@ pub const LOG_CATEGORIES: [(&str, &str, bool); 4] = [
     ),
     ("logStatusWarning", "Why a call returned fmi2Warning", true),
     ("logStatusDiscard", "Why a call returned fmi2Discard", true),
-    ("logCalls", "Every FMI call with its arguments", false),
+    ("logCalls", "Every FMI call, by name", false),
 ];
 
 fn category_of(level: LogLevel) -> usize {
@@ -121,26 +125,6 @@ pub enum Status {
     Discard,
 }
 
-/// What `fmi2GetFMUstate` saves and `fmi2SetFMUstate` restores: everything that defines
-/// the instance's future, nothing that ties it to a process (logger, name).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(bound = "M: FmuModel")]
-pub struct Snapshot<M> {
-    state: ModelState,
-    time: f64,
-    start_time: f64,
-    stop_time: Option<f64>,
-    model: M,
-}
-
-/// The tag a serialized snapshot starts with, before the model identifier and the GUID.
-const SNAPSHOT_MAGIC: &str = "scara-fmu-state-2";
-
-/// The `fmi2FMUstate` the importer holds: the address of a snapshot this instance owns.
-/// The instance only compares it with the addresses it handed out; it never reads through
-/// it.
-pub type StateHandle = *mut c_void;
-
 /// One instance of a model.
 pub struct Instance<M: FmuModel> {
     name: String,
@@ -155,6 +139,8 @@ pub struct Instance<M: FmuModel> {
     initial: M,
     model: M,
     outputs_stale: bool,
+    /// The output rows of the table, checked to be finite whenever they are recomputed.
+    outputs: Vec<&'static Variable<M>>,
     /// The FMU states handed out and not yet freed, by address. Owning them here means a
     /// handle is only ever a key: one this instance did not hand out (another FMU's, a
     /// freed one, garbage) is not found and refused, and nothing is read through it.
@@ -189,6 +175,10 @@ impl<M: FmuModel> Instance<M> {
             initial: model.clone(),
             model,
             outputs_stale: true,
+            outputs: M::table()
+                .variables()
+                .filter(|v| v.causality == Causality::Output)
+                .collect(),
             states: HashMap::new(),
         }
     }
@@ -231,8 +221,9 @@ impl<M: FmuModel> Instance<M> {
         self.log.is_some() && self.categories[category_of(LogLevel::Info)]
     }
 
-    /// Put the instance into the error state (after a failed step or a caught panic).
-    pub fn fail(&mut self) {
+    /// Put the instance into the error state (after a caught panic: the boundary's only
+    /// way to make the instance refuse further steps).
+    pub(crate) fn fail(&mut self) {
         self.state = Error;
     }
 
@@ -319,7 +310,7 @@ impl<M: FmuModel> Instance<M> {
     pub fn exit_initialization_mode(&mut self) -> Result<Status, FmuError> {
         let function = "fmi2ExitInitializationMode";
         self.require(function, allowed::EXIT_INIT)?;
-        validate_model(&self.model).map_err(|message| FmuError::Model { function, message })?;
+        validate_model(&self.model).map_err(|error| FmuError::Model { function, error })?;
         self.model.start(self.start_time);
         self.time = self.start_time;
         self.outputs_stale = true;
@@ -346,35 +337,82 @@ impl<M: FmuModel> Instance<M> {
         Ok(Status::Ok)
     }
 
+    /// The variable of `vr`, which must be of type `expected`.
     fn variable(
         function: &'static str,
         vr: u32,
-        expected: &'static str,
+        expected: VariableType,
     ) -> Result<&'static Variable<M>, FmuError> {
-        let v = M::variables()
-            .get(vr as usize)
+        let v = M::table()
+            .get(ValueReference(vr))
             .ok_or(FmuError::UnknownReference {
                 function,
                 vr,
                 expected: None,
             })?;
-        if v.type_name() != expected {
-            return Err(FmuError::UnknownReference {
+        if v.variable_type() == expected {
+            Ok(v)
+        } else {
+            Err(FmuError::UnknownReference {
                 function,
                 vr,
                 expected: Some(expected),
-            });
+            })
         }
-        Ok(v)
     }
 
-    /// Recompute the outputs if inputs or states changed; outputs that are not finite put
-    /// the instance into the error state.
+    /// The `Real` variable of `vr`.
+    #[inline]
+    fn real(
+        function: &'static str,
+        vr: u32,
+    ) -> Result<(&'static Variable<M>, &'static RealAccess<M>), FmuError> {
+        let v = Self::variable(function, vr, VariableType::Real)?;
+        match &v.access {
+            Access::Real(real) => Ok((v, real)),
+            Access::Enumeration(_) => Err(FmuError::UnknownReference {
+                function,
+                vr,
+                expected: Some(VariableType::Real),
+            }),
+        }
+    }
+
+    /// The `Enumeration` variable of `vr`.
+    fn enumeration(
+        function: &'static str,
+        vr: u32,
+    ) -> Result<(&'static Variable<M>, &'static EnumerationAccess<M>), FmuError> {
+        let v = Self::variable(function, vr, VariableType::Enumeration)?;
+        match &v.access {
+            Access::Enumeration(e) => Ok((v, e)),
+            Access::Real(_) => Err(FmuError::UnknownReference {
+                function,
+                vr,
+                expected: Some(VariableType::Enumeration),
+            }),
+        }
+    }
+
+    /// Recompute the outputs if inputs or states changed; an output that is not finite
+    /// puts the instance into the error state.
     fn refresh(&mut self, function: &'static str) -> Result<(), FmuError> {
         if self.outputs_stale {
-            if let Err(message) = self.model.update_outputs() {
-                self.state = Error;
-                return Err(FmuError::Model { function, message });
+            self.model.update_outputs();
+            for v in &self.outputs {
+                if let Access::Real(real) = &v.access {
+                    let value = (real.get)(&self.model);
+                    if !value.is_finite() {
+                        self.state = Error;
+                        return Err(FmuError::Failed {
+                            function,
+                            error: FmuModelError::NotFinite {
+                                name: v.name,
+                                value,
+                            },
+                        });
+                    }
+                }
             }
             self.outputs_stale = false;
         }
@@ -388,20 +426,16 @@ impl<M: FmuModel> Instance<M> {
         self.require(function, allowed::GET)?;
         self.refresh(function)?;
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let v = Self::variable(function, *vr, "Real")?;
-            match v.access {
-                Access::Real { get, .. } => *value = get(&self.model),
-                Access::Enumeration { .. } => unreachable!("type checked above"),
-            }
+            let (v, real) = Self::real(function, *vr)?;
+            *value = (real.get)(&self.model);
             if !value.is_finite() {
                 self.state = Error;
-                return Err(FmuError::Model {
+                return Err(FmuError::Failed {
                     function,
-                    message: format!(
-                        "{} = {} is not finite; the instance is now in the Error state",
-                        v.name,
-                        short(*value)
-                    ),
+                    error: FmuModelError::NotFinite {
+                        name: v.name,
+                        value: *value,
+                    },
                 });
             }
         }
@@ -413,10 +447,8 @@ impl<M: FmuModel> Instance<M> {
         let function = "fmi2GetInteger";
         self.require(function, allowed::GET)?;
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            match Self::variable(function, *vr, "Enumeration")?.access {
-                Access::Enumeration { get, .. } => *value = get(&self.model),
-                Access::Real { .. } => unreachable!("type checked above"),
-            }
+            let (_, e) = Self::enumeration(function, *vr)?;
+            *value = (e.get)(&self.model);
         }
         Ok(Status::Ok)
     }
@@ -476,38 +508,34 @@ impl<M: FmuModel> Instance<M> {
         self.require(function, allowed::SET)?;
         let mut setters = Vec::with_capacity(vrs.len());
         for (vr, value) in vrs.iter().zip(values) {
-            let v = Self::variable(function, *vr, "Real")?;
+            let (v, real) = Self::real(function, *vr)?;
             self.check_settable(function, v)?;
-            match &v.access {
-                Access::Real {
-                    set: Some(set),
-                    range: Some(range),
-                    ..
-                } => {
-                    // One comparison pair on the way of a good value (a range refuses NaN).
-                    if !range.contains(*value) {
-                        return Err(if value.is_finite() {
-                            FmuError::Model {
-                                function,
-                                message: range
-                                    .check_as(v.name, *value)
-                                    .err()
-                                    .map(|e| e.to_string())
-                                    .unwrap_or_default(),
-                            }
-                        } else {
-                            FmuError::BadValue {
-                                function,
-                                name: v.name,
-                                value: short(*value),
-                                reason: "not finite",
-                            }
-                        });
-                    }
-                    setters.push((*set, *value))
+            let Some(setter) = &real.set else {
+                return Err(FmuError::NotSettable {
+                    function,
+                    name: v.name,
+                    reason: "it is computed by the FMU",
+                });
+            };
+            // One comparison pair on the way of a good value (a range refuses NaN).
+            if !setter.range.contains(*value) {
+                if !value.is_finite() {
+                    return Err(FmuError::BadValue {
+                        function,
+                        name: v.name,
+                        value: short(*value),
+                        reason: "not finite",
+                    });
                 }
-                _ => unreachable!("settable Reals have a setter and a range"),
+                setter
+                    .range
+                    .check_as(v.name, *value)
+                    .map_err(|e| FmuError::Model {
+                        function,
+                        error: e.into(),
+                    })?;
             }
+            setters.push((setter.set, *value));
         }
         for (set, value) in setters {
             set(&mut self.model, value);
@@ -522,25 +550,21 @@ impl<M: FmuModel> Instance<M> {
         self.require(function, allowed::SET)?;
         let mut setters = Vec::with_capacity(vrs.len());
         for (vr, value) in vrs.iter().zip(values) {
-            let v = Self::variable(function, *vr, "Enumeration")?;
+            let (v, e) = Self::enumeration(function, *vr)?;
             self.check_settable(function, v)?;
-            match v.access {
-                Access::Enumeration { choice, set, .. } => {
-                    if !choice.contains(*value) {
-                        return Err(FmuError::BadValue {
-                            function,
-                            name: v.name,
-                            value: value.to_string(),
-                            reason: "not an item of its enumeration",
-                        });
-                    }
-                    setters.push((set, *value));
-                }
-                Access::Real { .. } => unreachable!("type checked above"),
+            if !e.choice.contains(*value) {
+                return Err(FmuError::BadValue {
+                    function,
+                    name: v.name,
+                    value: value.to_string(),
+                    reason: "not an item of its enumeration",
+                });
             }
+            setters.push((e.set, *value));
         }
         for (set, value) in setters {
-            set(&mut self.model, value);
+            let applied = set(&mut self.model, value);
+            debug_assert!(applied, "an item, checked above");
         }
         self.after_set();
         Ok(Status::Ok)
@@ -575,8 +599,8 @@ impl<M: FmuModel> Instance<M> {
                 ));
             }
         }
-        if let Err(message) = self.model.check_step(h) {
-            return bad(message);
+        if let Err(e) = self.model.check_step(h) {
+            return bad(e.to_string());
         }
         if !TIME.contains(t + h) {
             return bad(format!(
@@ -585,12 +609,9 @@ impl<M: FmuModel> Instance<M> {
                 TIME.describe()
             ));
         }
-        if let Err(message) = self.model.do_step(t, h) {
+        if let Err(error) = self.model.do_step(t, h) {
             self.state = Error;
-            return Err(FmuError::Model {
-                function,
-                message: format!("{message}; the instance is now in the Error state"),
-            });
+            return Err(FmuError::Failed { function, error });
         }
         self.time = t + h;
         self.outputs_stale = true;
@@ -612,207 +633,28 @@ impl<M: FmuModel> Instance<M> {
     pub fn require_any(&self, function: &'static str) -> Result<(), FmuError> {
         self.require(function, allowed::ANY)
     }
-
-    fn take_snapshot(&self) -> Snapshot<M> {
-        Snapshot {
-            state: self.state,
-            time: self.time,
-            start_time: self.start_time,
-            stop_time: self.stop_time,
-            model: self.model.clone(),
-        }
-    }
-
-    /// Take ownership of `snapshot`; its address is the handle.
-    fn register(&mut self, snapshot: Snapshot<M>) -> StateHandle {
-        let mut boxed = Box::new(snapshot);
-        let handle: StateHandle = (&mut *boxed as *mut Snapshot<M>).cast();
-        self.states.insert(handle.addr(), boxed);
-        handle
-    }
-
-    fn not_ours(function: &'static str, handle: StateHandle) -> FmuError {
-        FmuError::BadArgument {
-            function,
-            message: format!(
-                "FMUstate {handle:p} is not a state of this instance (another instance's or \
-                 another FMU's, already freed, or never created)"
-            ),
-        }
-    }
-
-    /// The snapshot behind `handle`, if this instance handed it out and it is not freed.
-    fn owned(&self, function: &'static str, handle: StateHandle) -> Result<&Snapshot<M>, FmuError> {
-        if handle.is_null() {
-            return Err(FmuError::BadArgument {
-                function,
-                message: "FMUstate is NULL".into(),
-            });
-        }
-        self.states
-            .get(&handle.addr())
-            .map(|b| &**b)
-            .ok_or_else(|| Self::not_ours(function, handle))
-    }
-
-    /// `fmi2GetFMUstate`: a new state for a NULL `existing`, else `existing` (one of this
-    /// instance's states) overwritten in place.
-    pub fn get_fmu_state(&mut self, existing: StateHandle) -> Result<StateHandle, FmuError> {
-        let function = "fmi2GetFMUstate";
-        self.require(function, allowed::ANY)?;
-        let snapshot = self.take_snapshot();
-        if existing.is_null() {
-            return Ok(self.register(snapshot));
-        }
-        match self.states.get_mut(&existing.addr()) {
-            Some(slot) => {
-                **slot = snapshot;
-                Ok(existing)
-            }
-            None => Err(Self::not_ours(function, existing)),
-        }
-    }
-
-    /// `fmi2SetFMUstate`.
-    pub fn set_fmu_state(&mut self, handle: StateHandle) -> Result<Status, FmuError> {
-        let function = "fmi2SetFMUstate";
-        self.require(function, allowed::ANY)?;
-        let s = self.owned(function, handle)?.clone();
-        self.state = s.state;
-        self.time = s.time;
-        self.start_time = s.start_time;
-        self.stop_time = s.stop_time;
-        self.model = s.model;
-        self.outputs_stale = true;
-        Ok(Status::Ok)
-    }
-
-    /// `fmi2FreeFMUstate`: NULL is ignored; a state not of this instance is refused.
-    pub fn free_fmu_state(&mut self, handle: StateHandle) -> Result<Status, FmuError> {
-        let function = "fmi2FreeFMUstate";
-        self.require(function, allowed::ANY)?;
-        if !handle.is_null() && self.states.remove(&handle.addr()).is_none() {
-            return Err(Self::not_ours(function, handle));
-        }
-        Ok(Status::Ok)
-    }
-
-    /// `fmi2SerializeFMUstate` (and `fmi2SerializedFMUstateSize`): the tag, the model
-    /// identifier, the GUID, then the snapshot, as JSON (self-describing, so the models'
-    /// tagged enums survive; `f64` round-trips exactly).
-    pub fn serialize(
-        &self,
-        function: &'static str,
-        handle: StateHandle,
-    ) -> Result<Vec<u8>, FmuError> {
-        self.require(function, allowed::ANY)?;
-        let s = self.owned(function, handle)?;
-        serde_json::to_vec(&(SNAPSHOT_MAGIC, M::MODEL_IDENTIFIER, self.guid.as_str(), s)).map_err(
-            |e| FmuError::BadArgument {
-                function,
-                message: e.to_string(),
-            },
-        )
-    }
-
-    /// `fmi2DeSerializeFMUstate`: only a state of this model and model description whose
-    /// contents pass the same checks as the instance's own (see [`check_snapshot`]) is
-    /// accepted, as a new state of this instance.
-    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<StateHandle, FmuError> {
-        self.require("fmi2DeSerializeFMUstate", allowed::ANY)?;
-        let bad = |message: String| FmuError::BadSnapshot(message);
-        // The tag first, so that a state of another model is named as such.
-        let (magic, model, guid, _): (String, String, String, IgnoredAny) =
-            serde_json::from_slice(bytes)
-                .map_err(|e| bad(format!("not a serialized scara-fmu state ({e})")))?;
-        if magic != SNAPSHOT_MAGIC {
-            return Err(bad(format!(
-                "not a serialized scara-fmu state (tag {magic:?}, expected {SNAPSHOT_MAGIC:?})"
-            )));
-        }
-        if model != M::MODEL_IDENTIFIER {
-            return Err(bad(format!(
-                "a state of {model:?} cannot be restored into {}",
-                M::MODEL_IDENTIFIER
-            )));
-        }
-        if guid != self.guid {
-            return Err(bad(format!(
-                "the state was saved by an FMU with guid {guid}, this one is {}",
-                self.guid
-            )));
-        }
-        let (_, _, _, snapshot): (IgnoredAny, IgnoredAny, IgnoredAny, Snapshot<M>) =
-            serde_json::from_slice(bytes)
-                .map_err(|e| bad(format!("not a state of this FMU ({e})")))?;
-        check_snapshot(&snapshot).map_err(|e| bad(format!("the state is refused: {e}")))?;
-        Ok(self.register(snapshot))
-    }
 }
 
 /// Check `model` as `fmi2ExitInitializationMode` does: every parameter and input in its
-/// range and every enumeration an item of its type (from the variable table), then the
-/// model's own validation. The message names the variable.
-pub fn validate_model<M: FmuModel>(model: &M) -> Result<(), String> {
+/// range (from the variable table), then the model's own validation. The error names the
+/// variable.
+pub fn validate_model<M: FmuModel>(model: &M) -> Result<(), FmuModelError> {
     check_table(model)?;
     model.validate()
 }
 
-/// What `fmi2SetReal` and `fmi2SetInteger` guarantee of every parameter and input.
-fn check_table<M: FmuModel>(model: &M) -> Result<(), String> {
-    for v in M::variables() {
-        match &v.access {
-            Access::Real {
-                range: Some(range),
-                get,
-                ..
-            } => range
-                .check_as(v.name, get(model))
-                .map_err(|e| e.to_string())?,
-            Access::Enumeration { choice, get, .. } => {
-                let value = get(model);
-                if !choice.contains(value) {
-                    return Err(format!(
-                        "{} = {value}: not an item of its enumeration {}",
-                        v.name, choice.type_name
-                    ));
-                }
-            }
-            Access::Real { range: None, .. } => {}
+/// What `fmi2SetReal` guarantees of every parameter and input. (An enumeration is always
+/// an item: the model holds the domain enum.)
+fn check_table<M: FmuModel>(model: &M) -> Result<(), FmuModelError> {
+    for v in M::table().variables() {
+        if let Access::Real(RealAccess {
+            set: Some(setter),
+            get,
+            ..
+        }) = &v.access
+        {
+            setter.range.check_as(v.name, get(model))?;
         }
     }
     Ok(())
-}
-
-/// Whether a deserialized snapshot is one this FMU could have reached: times in [`TIME`]
-/// and in order; parameters and inputs in range (what setting them guarantees) and, in a
-/// state past initialization, valid by [`validate_model`], the very check of
-/// `fmi2ExitInitializationMode`; internal states as [`FmuModel::check_state`] requires.
-pub fn check_snapshot<M: FmuModel>(s: &Snapshot<M>) -> Result<(), String> {
-    TIME.check_as("time", s.time).map_err(|e| e.to_string())?;
-    TIME.check_as("startTime", s.start_time)
-        .map_err(|e| e.to_string())?;
-    if s.time < s.start_time - time_tolerance(s.start_time) {
-        return Err(format!(
-            "time {} s is before startTime {} s",
-            short(s.time),
-            short(s.start_time)
-        ));
-    }
-    if let Some(stop) = s.stop_time {
-        TIME.check_as("stopTime", stop).map_err(|e| e.to_string())?;
-        if stop < s.start_time || s.time > stop + time_tolerance(stop) {
-            return Err(format!(
-                "stopTime {} s is before startTime {} s or the time {} s",
-                short(stop),
-                short(s.start_time),
-                short(s.time)
-            ));
-        }
-    }
-    match s.state {
-        Instantiated | InitializationMode => check_table(&s.model)?,
-        StepComplete | Terminated | Error => validate_model(&s.model)?,
-    }
-    s.model.check_state(s.time)
 }
