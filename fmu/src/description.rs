@@ -373,19 +373,21 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
             },
         })
         .collect();
-    types.extend(choices_used(table).into_iter().map(|c| SimpleType {
-        name: c.type_name,
-        description: Some(c.description),
-        element: TypeElement::Enumeration {
-            items: c
-                .items()
-                .map(|item| Item {
-                    name: item.name,
-                    value: item.value,
-                    description: item.description,
-                })
-                .collect(),
-        },
+    types.extend(choices_used(table).into_iter().map(|c| {
+        SimpleType {
+            name: c.type_name,
+            description: Some(c.description),
+            element: TypeElement::Enumeration {
+                items: c
+                    .items()
+                    .map(|item| Item {
+                        name: item.name,
+                        value: item.value,
+                        description: item.description,
+                    })
+                    .collect(),
+            },
+        }
     }));
     // `ModelVariables` lists the table in value-reference order; `ModelStructure` refers
     // to a variable by its position `i + 1` in that list.
@@ -529,7 +531,12 @@ mod tests {
         let n = types.len();
         types.sort_unstable();
         types.dedup();
-        assert_eq!(types.len(), n, "{}: one variable per enumeration type", M::MODEL_IDENTIFIER);
+        assert_eq!(
+            types.len(),
+            n,
+            "{}: one variable per enumeration type",
+            M::MODEL_IDENTIFIER
+        );
         for (vr, v) in M::table().iter() {
             assert_eq!(M::table().value_reference(v.name), Some(vr));
             assert!(std::ptr::eq(M::table().get(vr).unwrap(), v));

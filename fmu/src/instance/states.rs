@@ -172,8 +172,7 @@ impl<M: FmuModel> Instance<M> {
         }
         // Past the header the state is this FMU's; what its contents fail is a refusal.
         let (_, _, _, snapshot): (IgnoredAny, IgnoredAny, IgnoredAny, Snapshot<M>) =
-            serde_json::from_slice(bytes)
-                .map_err(|e| bad(format!("the state is refused: {e}")))?;
+            serde_json::from_slice(bytes).map_err(|e| bad(format!("the state is refused: {e}")))?;
         check_snapshot(&snapshot).map_err(FmuError::RefusedSnapshot)?;
         Ok(self.register(snapshot))
     }
@@ -208,8 +207,7 @@ pub fn check_snapshot<M: FmuModel>(s: &Snapshot<M>) -> Result<(), FmuModelError>
         StepComplete | Terminated | Error => validate_model(&s.model)?,
     }
     for v in M::table().variables() {
-        if let (Causality::Output | Causality::Local, Access::Real(real)) =
-            (v.causality, &v.access)
+        if let (Causality::Output | Causality::Local, Access::Real(real)) = (v.causality, &v.access)
         {
             let value = (real.get)(&s.model);
             if !value.is_finite() {

@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 use crate::enumerations::item_value;
 use crate::error::FmuModelError;
 use crate::model::FmuModel;
-use crate::variables::{enumeration, output, parameter, Causality, Table, Unit, Variability, Variable};
+use crate::variables::{
+    enumeration, output, parameter, Causality, Table, Unit, Variability, Variable,
+};
 
 /// Harmonics per joint of the Fourier-series reference.
 pub const HARMONICS: usize = 5;
