@@ -221,10 +221,7 @@ pub enum FmuModelError {
 impl FmuError {
     /// The message on one line, for a logger.
     pub fn one_line(&self) -> String {
-        self.to_string()
-            .split_whitespace()
-            .collect::<Vec<_>>()
-            .join(" ")
+        scara_models::one_line(&self.to_string())
     }
 
     pub(crate) fn io(path: &std::path::Path, e: impl std::fmt::Display) -> Self {

@@ -9,6 +9,8 @@
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
+use scara_models::one_line;
+
 use crate::error::FmuError;
 use crate::model::FmuModel;
 use crate::variables::{Access, Causality, RealAccess};
@@ -61,13 +63,17 @@ pub fn apply<M: FmuModel>(model: &mut M, text: &str, file: &str) -> Result<(), F
             })?;
         let applied = match (&v.access, value) {
             (Access::Real(RealAccess { set: Some(s), .. }), toml::Value::Float(x)) => {
-                s.range.check_as(v.name, *x).map_err(|e| bad(e.to_string()))?;
+                s.range
+                    .check_as(v.name, *x)
+                    .map_err(|e| bad(e.to_string()))?;
                 (s.set)(model, *x);
                 true
             }
             (Access::Real(RealAccess { set: Some(s), .. }), toml::Value::Integer(i)) => {
                 let x = *i as f64;
-                s.range.check_as(v.name, x).map_err(|e| bad(e.to_string()))?;
+                s.range
+                    .check_as(v.name, x)
+                    .map_err(|e| bad(e.to_string()))?;
                 (s.set)(model, x);
                 true
             }
@@ -140,10 +146,6 @@ fn read_limited(file: &Path) -> std::io::Result<String> {
         .take(MAX_FILE_SIZE + 1)
         .read_to_string(&mut text)?;
     Ok(text)
-}
-
-fn one_line(s: &str) -> String {
-    s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 #[cfg(test)]

@@ -525,6 +525,42 @@ impl CubicSpline {
     }
 }
 
+/// Which of the references defined by parameters alone: what an FMU or a command line
+/// chooses by name (a [`TabulatedTrajectory`] is defined by its data, so it has no kind).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ReferenceKind {
+    /// [`Step`], (52).
+    Step,
+    /// [`Sinusoid`], (53).
+    Sinusoid,
+    /// [`FourierSeries`].
+    Fourier,
+}
+
+impl ReferenceKind {
+    /// The three kinds.
+    pub const ALL: [ReferenceKind; 3] = [
+        ReferenceKind::Step,
+        ReferenceKind::Sinusoid,
+        ReferenceKind::Fourier,
+    ];
+
+    /// Name used in files and FMUs (`step`, `sinusoid`, `fourier`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ReferenceKind::Step => "step",
+            ReferenceKind::Sinusoid => "sinusoid",
+            ReferenceKind::Fourier => "fourier",
+        }
+    }
+
+    /// Parse a name (`step`, `sinusoid`, `fourier`).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -691,42 +727,6 @@ mod tests {
             e.contains("line 1") && e.contains("qd1") && e.contains("twice"),
             "{e}"
         );
-    }
-}
-
-/// Which of the references defined by parameters alone: what an FMU or a command line
-/// chooses by name (a [`TabulatedTrajectory`] is defined by its data, so it has no kind).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ReferenceKind {
-    /// [`Step`], (52).
-    Step,
-    /// [`Sinusoid`], (53).
-    Sinusoid,
-    /// [`FourierSeries`].
-    Fourier,
-}
-
-impl ReferenceKind {
-    /// The three kinds.
-    pub const ALL: [ReferenceKind; 3] = [
-        ReferenceKind::Step,
-        ReferenceKind::Sinusoid,
-        ReferenceKind::Fourier,
-    ];
-
-    /// Name used in files and FMUs (`step`, `sinusoid`, `fourier`).
-    pub fn name(self) -> &'static str {
-        match self {
-            ReferenceKind::Step => "step",
-            ReferenceKind::Sinusoid => "sinusoid",
-            ReferenceKind::Fourier => "fourier",
-        }
-    }
-
-    /// Parse a name (`step`, `sinusoid`, `fourier`).
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.name() == name)
     }
 }
 

@@ -65,6 +65,14 @@ pub fn gaussian_form() -> impl clap::builder::TypedValueParser<Value = GaussianF
         .map(|name| GaussianForm::from_name(&name).expect("clap admits only the names"))
 }
 
+/// `--friction-comp`/`--plant-friction`: a friction model by its name (`none`, `cv`,
+/// `stribeck`, `full`), the names of [`FrictionModel::name`].
+pub fn friction_model() -> impl clap::builder::TypedValueParser<Value = FrictionModel> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(FrictionModel::ALL.map(FrictionModel::name))
+        .map(|name| FrictionModel::from_name(&name).expect("clap admits only the names"))
+}
+
 /// The paper's step (52) or sinusoid (53), or a replayed trajectory file.
 pub fn reference_signal(kind: ReferenceKind, trajectory: Option<&Path>) -> Result<ReferenceSignal> {
     Ok(match (trajectory, kind) {

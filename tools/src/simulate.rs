@@ -8,7 +8,8 @@ use scara_models::{ControlLawKind, FrictionModel, GaussianForm, MassUncertainty,
 use crate::output::Outputs;
 use crate::plot;
 use crate::scenario::{
-    gaussian_form, last_half, load_robot, reference_signal, ReferenceKind, RunSummary, Scenario,
+    friction_model, gaussian_form, last_half, load_robot, reference_signal, ReferenceKind,
+    RunSummary, Scenario,
 };
 
 /// Options of `scara simulate`.
@@ -35,11 +36,11 @@ pub struct SimulateArgs {
     )]
     payload: f64,
     /// Friction compensated by MPD and NRC (PID has none).
-    #[arg(long, value_enum, default_value = "full")]
-    friction_comp: FrictionArg,
+    #[arg(long, value_parser = friction_model(), default_value = "full")]
+    friction_comp: FrictionModel,
     /// Friction acting in the plant.
-    #[arg(long, value_enum, default_value = "full")]
-    plant_friction: FrictionArg,
+    #[arg(long, value_parser = friction_model(), default_value = "full")]
+    plant_friction: FrictionModel,
     /// Time-varying mass error of the plant: the paper's (59)–(60), or none.
     #[arg(long, value_enum, default_value = "paper")]
     uncertainty: UncertaintyArg,
@@ -89,30 +90,6 @@ impl From<ControllerArg> for ControlLawKind {
     }
 }
 
-/// Friction model on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum FrictionArg {
-    /// No friction.
-    None,
-    /// Coulomb–viscous.
-    Cv,
-    /// Stribeck without the Gaussian term.
-    Stribeck,
-    /// Modified Stribeck with the Gaussian reversal term (16)–(17).
-    Full,
-}
-
-impl From<FrictionArg> for FrictionModel {
-    fn from(f: FrictionArg) -> Self {
-        match f {
-            FrictionArg::None => FrictionModel::None,
-            FrictionArg::Cv => FrictionModel::CoulombViscous,
-            FrictionArg::Stribeck => FrictionModel::Stribeck,
-            FrictionArg::Full => FrictionModel::StribeckGaussian,
-        }
-    }
-}
-
 /// Mass uncertainty on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum UncertaintyArg {
@@ -135,12 +112,12 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let mut scenario = Scenario::paper(
         args.controller.into(),
         reference,
-        args.friction_comp.into(),
+        args.friction_comp,
         args.payload,
         robot,
         args.duration,
     );
-    scenario.plant.friction = args.plant_friction.into();
+    scenario.plant.friction = args.plant_friction;
     if args.uncertainty == UncertaintyArg::None {
         scenario.plant.uncertainty = MassUncertainty::NONE;
     }
