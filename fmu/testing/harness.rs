@@ -1,5 +1,6 @@
 //! Test harness shared by the three FMU crates' in-process boundary tests (included with
 //! `#[path]`): a safe wrapper over the exported `fmi2*` functions of the crate under test,
+//! the table of functions being `scara_fmu::import::Fmi2Functions`, as for the importer,
 //! and a logger that records what the FMU sends to the importer's callback.
 //!
 //! The logger callback is fmi-sys's C `callback_logger_handler` (a real variadic C
@@ -12,89 +13,14 @@ use std::sync::{Mutex, Once};
 
 use fmi_sys::fmi2::*;
 
-/// The exported functions of the crate under test.
-#[derive(Clone, Copy)]
-pub struct Api {
-    pub instantiate: unsafe extern "C" fn(
-        fmi2String,
-        fmi2Type,
-        fmi2String,
-        fmi2String,
-        *const fmi2CallbackFunctions,
-        fmi2Boolean,
-        fmi2Boolean,
-    ) -> fmi2Component,
-    pub free: unsafe extern "C" fn(fmi2Component),
-    pub set_debug_logging:
-        unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status,
-    pub setup:
-        unsafe extern "C" fn(fmi2Component, fmi2Boolean, f64, f64, fmi2Boolean, f64) -> fmi2Status,
-    pub enter: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub exit: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub terminate: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub reset: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub get_real: unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut f64) -> fmi2Status,
-    pub set_real: unsafe extern "C" fn(fmi2Component, *const u32, usize, *const f64) -> fmi2Status,
-    pub get_integer: unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut i32) -> fmi2Status,
-    pub set_integer:
-        unsafe extern "C" fn(fmi2Component, *const u32, usize, *const i32) -> fmi2Status,
-    pub get_boolean: unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut i32) -> fmi2Status,
-    pub do_step: unsafe extern "C" fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status,
-    pub get_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
-    pub set_state: unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status,
-    pub free_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
-    pub state_size: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status,
-    pub serialize:
-        unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status,
-    pub deserialize: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2Byte,
-        usize,
-        *mut fmi2FMUstate,
-    ) -> fmi2Status,
-    pub get_real_status:
-        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut f64) -> fmi2Status,
-    pub directional: unsafe extern "C" fn(
-        fmi2Component,
-        *const u32,
-        usize,
-        *const u32,
-        usize,
-        *const f64,
-        *mut f64,
-    ) -> fmi2Status,
-    pub cancel_step: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-}
+/// The exported functions of the crate under test: the importer's table of FMI functions.
+pub use scara_fmu::import::Fmi2Functions as Api;
 
 /// The [`Api`] of the crate `$krate`.
 #[macro_export]
 macro_rules! api {
     ($krate:ident) => {
-        harness::Api {
-            instantiate: $krate::fmi2Instantiate,
-            free: $krate::fmi2FreeInstance,
-            set_debug_logging: $krate::fmi2SetDebugLogging,
-            setup: $krate::fmi2SetupExperiment,
-            enter: $krate::fmi2EnterInitializationMode,
-            exit: $krate::fmi2ExitInitializationMode,
-            terminate: $krate::fmi2Terminate,
-            reset: $krate::fmi2Reset,
-            get_real: $krate::fmi2GetReal,
-            set_real: $krate::fmi2SetReal,
-            get_integer: $krate::fmi2GetInteger,
-            set_integer: $krate::fmi2SetInteger,
-            get_boolean: $krate::fmi2GetBoolean,
-            do_step: $krate::fmi2DoStep,
-            get_state: $krate::fmi2GetFMUstate,
-            set_state: $krate::fmi2SetFMUstate,
-            free_state: $krate::fmi2FreeFMUstate,
-            state_size: $krate::fmi2SerializedFMUstateSize,
-            serialize: $krate::fmi2SerializeFMUstate,
-            deserialize: $krate::fmi2DeSerializeFMUstate,
-            get_real_status: $krate::fmi2GetRealStatus,
-            directional: $krate::fmi2GetDirectionalDerivative,
-            cancel_step: $krate::fmi2CancelStep,
-        }
+        scara_fmu::fmi2_functions!($krate)
     };
 }
 
@@ -177,6 +103,8 @@ pub fn instantiate_with_resources(
     let callbacks = Box::new(callbacks());
     let (cname, cguid) = (CString::new(name).unwrap(), CString::new(guid).unwrap());
     let uri = resources.map(|r| CString::new(r).unwrap());
+    // SAFETY: the strings and the callbacks outlive the call (the callbacks box is kept in
+    // the `Fmu`); a NULL resource location is allowed.
     let c = unsafe {
         (api.instantiate)(
             cname.as_ptr(),
@@ -198,6 +126,7 @@ pub fn instantiate_with_resources(
 
 impl Drop for Fmu {
     fn drop(&mut self) {
+        // SAFETY: `self.c` is a live instance, freed once, here.
         unsafe { (self.api.free)(self.c) }
     }
 }
@@ -208,6 +137,8 @@ impl Fmu {
     }
 
     pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         unsafe {
             (self.api.setup)(
                 self.c,
@@ -220,15 +151,23 @@ impl Fmu {
         }
     }
     pub fn enter(&self) -> fmi2Status {
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         unsafe { (self.api.enter)(self.c) }
     }
     pub fn exit(&self) -> fmi2Status {
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         unsafe { (self.api.exit)(self.c) }
     }
     pub fn terminate(&self) -> fmi2Status {
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         unsafe { (self.api.terminate)(self.c) }
     }
     pub fn reset(&self) -> fmi2Status {
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         unsafe { (self.api.reset)(self.c) }
     }
     /// setupExperiment, enter and exit initialization with `reals` set in between.
@@ -242,6 +181,8 @@ impl Fmu {
     }
     pub fn get_real(&self, vrs: &[u32]) -> Result<Vec<f64>, fmi2Status> {
         let mut out = vec![0.0; vrs.len()];
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // both arrays hold `vrs.len()` elements.
         let s = unsafe { (self.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         if s == OK {
             Ok(out)
@@ -251,11 +192,15 @@ impl Fmu {
     }
     pub fn set_real(&self, vrs: &[u32], values: &[f64]) -> fmi2Status {
         assert_eq!(vrs.len(), values.len());
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // both arrays hold `vrs.len()` elements.
         unsafe { (self.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
     }
     pub fn get_integer(&self, vrs: &[u32]) -> Result<Vec<i32>, fmi2Status> {
         let mut out = vec![0; vrs.len()];
         let s =
+            // SAFETY: `self.c` is a live instance of the crate under test (freed only on
+            // drop); both arrays hold `vrs.len()` elements.
             unsafe { (self.api.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         if s == OK {
             Ok(out)
@@ -264,9 +209,13 @@ impl Fmu {
         }
     }
     pub fn set_integer(&self, vrs: &[u32], values: &[i32]) -> fmi2Status {
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // both arrays hold `vrs.len()` elements.
         unsafe { (self.api.set_integer)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
     }
     pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         unsafe { (self.api.do_step)(self.c, t, h, 0) }
     }
     pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
@@ -275,25 +224,37 @@ impl Fmu {
             .map(|c| CString::new(*c).unwrap())
             .collect();
         let ptrs: Vec<fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // `ptrs` holds `ptrs.len()` NUL-terminated strings that outlive the call.
         unsafe { (self.api.set_debug_logging)(self.c, on as i32, ptrs.len(), ptrs.as_ptr()) }
     }
     pub fn get_state(&self) -> fmi2FMUstate {
         let mut s: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         assert_eq!(unsafe { (self.api.get_state)(self.c, &mut s) }, OK);
         s
     }
     pub fn set_state(&self, s: fmi2FMUstate) -> fmi2Status {
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         unsafe { (self.api.set_state)(self.c, s) }
     }
     pub fn free_state(&self, mut s: fmi2FMUstate) {
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         assert_eq!(unsafe { (self.api.free_state)(self.c, &mut s) }, OK);
         assert!(s.is_null());
     }
     pub fn serialize(&self, s: fmi2FMUstate) -> Vec<u8> {
         let mut size = 0usize;
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         assert_eq!(unsafe { (self.api.state_size)(self.c, s, &mut size) }, OK);
         let mut bytes = vec![0u8; size];
         assert_eq!(
+            // SAFETY: `self.c` is a live instance of the crate under test (freed only on
+            // drop); `bytes` holds the given number of bytes and `s` is a state or NULL.
             unsafe { (self.api.serialize)(self.c, s, bytes.as_mut_ptr().cast(), size) },
             OK
         );
@@ -302,6 +263,8 @@ impl Fmu {
     pub fn deserialize(&self, bytes: &[u8]) -> Result<fmi2FMUstate, fmi2Status> {
         let mut s: fmi2FMUstate = std::ptr::null_mut();
         let st =
+            // SAFETY: `self.c` is a live instance of the crate under test (freed only on
+            // drop); `bytes` holds the given number of bytes and `s` is a state or NULL.
             unsafe { (self.api.deserialize)(self.c, bytes.as_ptr().cast(), bytes.len(), &mut s) };
         if st == OK {
             Ok(s)
@@ -311,15 +274,21 @@ impl Fmu {
     }
     /// `fmi2GetFMUstate` into `slot` (NULL for a new state), with its status.
     pub fn try_get_state(&self, slot: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         unsafe { (self.api.get_state)(self.c, slot) }
     }
     /// `fmi2FreeFMUstate` of `*slot`, with its status.
     pub fn try_free_state(&self, slot: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         unsafe { (self.api.free_state)(self.c, slot) }
     }
     /// `fmi2SerializedFMUstateSize` of `s`, with its status.
     pub fn try_state_size(&self, s: fmi2FMUstate) -> (fmi2Status, usize) {
         let mut size = 0usize;
+        // SAFETY: `self.c` is a live instance of the crate under test (freed only on drop);
+        // every other pointer is to a local that outlives the call.
         let st = unsafe { (self.api.state_size)(self.c, s, &mut size) };
         (st, size)
     }

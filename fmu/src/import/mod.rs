@@ -14,38 +14,20 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use crate::error::FmuError;
 use crate::sys::*;
 
+mod functions;
+
+pub use functions::{Fmi2Functions, Function, FunctionType};
+
 /// An unpacked `.fmu` archive with its binary loaded. The unpacked files are removed on
 /// drop.
 pub struct FmuArchive {
     model_identifier: String,
     guid: String,
     value_references: HashMap<String, u32>,
-    api: Api,
+    api: Fmi2Functions,
     // Dropped after `api`'s pointers are no longer used (instances borrow the archive).
     _library: libloading::Library,
     dir: PathBuf,
-}
-
-#[derive(Clone, Copy)]
-struct Api {
-    instantiate: unsafe extern "C" fn(
-        fmi2String,
-        fmi2Type,
-        fmi2String,
-        fmi2String,
-        *const fmi2CallbackFunctions,
-        fmi2Boolean,
-        fmi2Boolean,
-    ) -> fmi2Component,
-    free: unsafe extern "C" fn(fmi2Component),
-    setup:
-        unsafe extern "C" fn(fmi2Component, fmi2Boolean, f64, f64, fmi2Boolean, f64) -> fmi2Status,
-    enter: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    exit: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    terminate: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    set_real: unsafe extern "C" fn(fmi2Component, *const u32, usize, *const f64) -> fmi2Status,
-    get_real: unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut f64) -> fmi2Status,
-    do_step: unsafe extern "C" fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status,
 }
 
 fn import_error(file: &Path, message: impl Into<String>) -> FmuError {
@@ -88,7 +70,7 @@ impl FmuArchive {
             let _ = std::fs::remove_dir_all(&dir);
             import_error(path, format!("binaries/linux64/{model_identifier}.so: {e}"))
         })?;
-        let api = resolve(&library).map_err(|m| {
+        let api = Fmi2Functions::load(&library).map_err(|m| {
             let _ = std::fs::remove_dir_all(&dir);
             import_error(path, m)
         })?;
@@ -159,12 +141,11 @@ impl FmuArchive {
             _callbacks: callbacks,
         };
         // SAFETY: `component` is a live instance of this library.
-        slave.check("fmi2SetupExperiment", unsafe {
-            (self.api.setup)(component, 0, 0.0, start, 1, stop)
-        })?;
-        slave.check("fmi2EnterInitializationMode", unsafe {
-            (self.api.enter)(component)
-        })?;
+        let status = unsafe { (self.api.setup)(component, 0, 0.0, start, 1, stop) };
+        slave.check("fmi2SetupExperiment", status)?;
+        // SAFETY: as above.
+        let status = unsafe { (self.api.enter)(component) };
+        slave.check("fmi2EnterInitializationMode", status)?;
         Ok(slave)
     }
 }
@@ -248,34 +229,6 @@ impl Drop for Slave<'_> {
             (self.archive.api.free)(self.component);
         }
     }
-}
-
-fn resolve(library: &libloading::Library) -> Result<Api, String> {
-    macro_rules! symbol {
-        ($ty:ty, $name:literal) => {{
-            // SAFETY: the symbol is an FMI 2.0 function of the type its bindgen alias gives.
-            let f: libloading::Symbol<$ty> = unsafe { library.get($name) }
-                .map_err(|e| format!("{}: {e}", String::from_utf8_lossy($name)))?;
-            (*f).ok_or_else(|| format!("{} is null", String::from_utf8_lossy($name)))?
-        }};
-    }
-    Ok(Api {
-        instantiate: symbol!(fmi2InstantiateTYPE, b"fmi2Instantiate\0"),
-        free: symbol!(fmi2FreeInstanceTYPE, b"fmi2FreeInstance\0"),
-        setup: symbol!(fmi2SetupExperimentTYPE, b"fmi2SetupExperiment\0"),
-        enter: symbol!(
-            fmi2EnterInitializationModeTYPE,
-            b"fmi2EnterInitializationMode\0"
-        ),
-        exit: symbol!(
-            fmi2ExitInitializationModeTYPE,
-            b"fmi2ExitInitializationMode\0"
-        ),
-        terminate: symbol!(fmi2TerminateTYPE, b"fmi2Terminate\0"),
-        set_real: symbol!(fmi2SetRealTYPE, b"fmi2SetReal\0"),
-        get_real: symbol!(fmi2GetRealTYPE, b"fmi2GetReal\0"),
-        do_step: symbol!(fmi2DoStepTYPE, b"fmi2DoStep\0"),
-    })
 }
 
 type Description = (String, String, HashMap<String, u32>);
