@@ -1,4 +1,5 @@
 //! `scara`: simulate the SCARA arm under the paper's controllers and reproduce its study.
+#![forbid(unsafe_code)]
 
 /// `println!` for the program's output, except that a closed pipe (`scara … | head`) ends
 /// the program quietly instead of with a panic.

@@ -309,6 +309,8 @@ mod plant {
             let name = CString::new("a-plant").unwrap();
             let guid = CString::new(scara_fmu::description::guid(&PlantFmu::default())).unwrap();
             let callbacks = super::harness::callbacks();
+            // SAFETY: the strings and the callbacks outlive the call; a NULL resource
+            // location is allowed.
             let c = unsafe {
                 imp::instantiate::<PlantFmu>(
                     name.as_ptr(),
@@ -321,6 +323,8 @@ mod plant {
                 )
             };
             assert!(!c.is_null());
+            // SAFETY: `self.0`/`p.0` is a live plant instance and the other pointers are to
+            // locals that outlive the call (`bytes` holds `size` bytes).
             unsafe {
                 assert_eq!(imp::setup_experiment::<PlantFmu>(c, 0, 0.0, 0.0, 0, 0.0), 0);
                 assert_eq!(imp::enter_initialization_mode::<PlantFmu>(c), 0);
@@ -332,12 +336,16 @@ mod plant {
 
         pub fn state(&self) -> fmi2FMUstate {
             let mut s: fmi2FMUstate = std::ptr::null_mut();
+            // SAFETY: `self.0`/`p.0` is a live plant instance and the other pointers are to
+            // locals that outlive the call (`bytes` holds `size` bytes).
             assert_eq!(unsafe { imp::get_fmu_state::<PlantFmu>(self.0, &mut s) }, 0);
             s
         }
 
         pub fn serialized(&self, s: fmi2FMUstate) -> Vec<u8> {
             let mut size = 0;
+            // SAFETY: `self.0`/`p.0` is a live plant instance and the other pointers are to
+            // locals that outlive the call (`bytes` holds `size` bytes).
             unsafe {
                 assert_eq!(
                     imp::serialized_fmu_state_size::<PlantFmu>(self.0, s, &mut size),
@@ -359,6 +367,8 @@ mod plant {
 
         pub fn free(&self, mut s: fmi2FMUstate) {
             assert_eq!(
+                // SAFETY: `self.0`/`p.0` is a live plant instance and the other pointers
+                // are to locals that outlive the call (`bytes` holds `size` bytes).
                 unsafe { imp::free_fmu_state::<PlantFmu>(self.0, &mut s) },
                 0
             );
@@ -367,6 +377,7 @@ mod plant {
 
     impl Drop for Plant {
         fn drop(&mut self) {
+            // SAFETY: `self.0` is a live instance, freed once, here.
             unsafe { imp::free_instance::<PlantFmu>(self.0) }
         }
     }
@@ -400,6 +411,8 @@ fn the_plants_state_is_refused_by_the_controller() {
     );
     // The plant's state is still the plant's.
     assert_eq!(
+        // SAFETY: `self.0`/`p.0` is a live plant instance and the other pointers are to
+        // locals that outlive the call (`bytes` holds `size` bytes).
         unsafe { scara_fmu::export::set_fmu_state::<scara_fmu::models::PlantFmu>(p.0, ps) },
         OK
     );

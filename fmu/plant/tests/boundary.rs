@@ -70,6 +70,8 @@ fn wrong_guid_empty_name_and_model_exchange_are_refused() {
     assert!(harness::instantiate(api, "g3", &guid(), fmi2Type_fmi2ModelExchange).is_none());
     assert!(harness::messages("g3")[0].1.contains("co-simulation"));
     // NULL name and NULL callbacks do not crash either.
+    // SAFETY: NULL for every pointer is what this checks; the FMU refuses them without
+    // reading.
     let c = unsafe {
         ScaraPlant::fmi2Instantiate(
             std::ptr::null(),
@@ -88,6 +90,8 @@ fn wrong_guid_empty_name_and_model_exchange_are_refused() {
 fn null_component_is_an_error_not_a_crash() {
     let vrs = [0u32];
     let mut v = [0.0];
+    // SAFETY: a NULL component is what this checks (the FMU refuses it without reading);
+    // `vrs` and `v` hold one element each.
     unsafe {
         assert_eq!(
             ScaraPlant::fmi2DoStep(std::ptr::null_mut(), 0.0, 1e-3, 0),
@@ -101,6 +105,8 @@ fn null_component_is_an_error_not_a_crash() {
     }
     let f = started("null-args");
     // A NULL array with a non-zero count is refused.
+    // SAFETY: `f.c` is a live instance; the NULL array is what this checks, and `v` holds
+    // the two elements asked for.
     let s = unsafe { ScaraPlant::fmi2GetReal(f.c, std::ptr::null(), 2, v.as_mut_ptr()) };
     assert_eq!(s, ERROR);
     assert!(f.last_message().contains("vr is NULL"));
@@ -239,6 +245,8 @@ fn stop_time_bounds_the_steps() {
     assert!(f.last_message().contains("past stopTime"));
     let mut t = 0.0;
     assert_eq!(
+        // SAFETY: `f.c` is a live instance of the crate under test and every other pointer
+        // is NULL (with a count of 0) or to a local that holds the elements given.
         unsafe { (f.api.get_real_status)(f.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t) },
         OK
     );
@@ -322,6 +330,8 @@ fn state_rollback_and_serialization_reproduce_the_trajectory() {
     // Overwrite the same snapshot later, then restore the serialized copy in another
     // instance: identical again.
     let mut slot = s;
+    // SAFETY: `f.c` is a live instance of the crate under test and every other pointer is
+    // NULL (with a count of 0) or to a local that holds the elements given.
     assert_eq!(unsafe { (f.api.get_state)(f.c, &mut slot) }, OK);
     assert_eq!(slot, s, "an existing FMU state is overwritten in place");
     let later = run(&f, 0.15, 10, 1e-3);
@@ -341,6 +351,8 @@ fn state_rollback_and_serialization_reproduce_the_trajectory() {
     // A serialization buffer that is too small is an error, not an overflow.
     let mut small = [0u8; 4];
     assert_eq!(
+        // SAFETY: `f.c` is a live instance and `s` its state; `small` holds the 4 bytes
+        // given.
         unsafe { (f.api.serialize)(f.c, s, small.as_mut_ptr().cast(), 4) },
         ERROR
     );
@@ -384,6 +396,8 @@ fn two_instances_stepped_alternately_do_not_disturb_each_other() {
 #[test]
 fn unsupported_functions_say_so() {
     let f = started("unsupported");
+    // SAFETY: `f.c` is a live instance of the crate under test and every other pointer is
+    // NULL (with a count of 0) or to a local that holds the elements given.
     let s = unsafe {
         (f.api.directional)(
             f.c,
@@ -397,17 +411,25 @@ fn unsupported_functions_say_so() {
     };
     assert_eq!(s, ERROR);
     assert!(f.last_message().contains("providesDirectionalDerivative"));
+    // SAFETY: `f.c` is a live instance of the crate under test and every other pointer is
+    // NULL (with a count of 0) or to a local that holds the elements given.
     assert_eq!(unsafe { (f.api.cancel_step)(f.c) }, ERROR);
     let mut status = OK;
+    // SAFETY: `f.c` is a live instance of the crate under test and every other pointer is
+    // NULL (with a count of 0) or to a local that holds the elements given.
     let s = unsafe { ScaraPlant::fmi2GetStatus(f.c, fmi2StatusKind_fmi2DoStepStatus, &mut status) };
     assert_eq!(s, DISCARD);
     // No Boolean variables: an empty request is fine, any reference is unknown.
     let mut b = [0i32];
     assert_eq!(
+        // SAFETY: `f.c` is a live instance of the crate under test and every other pointer
+        // is NULL (with a count of 0) or to a local that holds the elements given.
         unsafe { (f.api.get_boolean)(f.c, std::ptr::null(), 0, b.as_mut_ptr()) },
         OK
     );
     assert_eq!(
+        // SAFETY: `f.c` is a live instance of the crate under test and every other pointer
+        // is NULL (with a count of 0) or to a local that holds the elements given.
         unsafe { (f.api.get_boolean)(f.c, [0u32].as_ptr(), 1, b.as_mut_ptr()) },
         ERROR
     );
@@ -415,8 +437,10 @@ fn unsupported_functions_say_so() {
 
 #[test]
 fn version_and_platform() {
+    // SAFETY: the FMU returns a static NUL-terminated string.
     let v = unsafe { std::ffi::CStr::from_ptr(ScaraPlant::fmi2GetVersion()) };
     assert_eq!(v.to_str().unwrap(), "2.0");
+    // SAFETY: the FMU returns a static NUL-terminated string.
     let p = unsafe { std::ffi::CStr::from_ptr(ScaraPlant::fmi2GetTypesPlatform()) };
     assert_eq!(p.to_str().unwrap(), "default");
 }

@@ -1,8 +1,11 @@
 //! The C boundary: every `fmi2*` function of the FMI 2.0 common and co-simulation API.
 //!
-//! This is the only module with `unsafe` code. Each function here checks its pointers,
-//! builds slices, calls one safe [`Instance`] method inside `catch_unwind`, and maps the
-//! result to an `fmi2Status`; an error's message goes to the importer's logger. The
+//! With [`crate::import`], the only module with `unsafe` code (the crate denies it
+//! elsewhere). Each function here checks its pointers, builds slices, calls one safe
+//! [`Instance`] method inside `catch_unwind`, and maps the result to an `fmi2Status`; an
+//! error's message goes to the importer's logger. The instance functions are here, the
+//! getters and setters in `values`, the FMU-state functions in `states`, and the macros
+//! that export them all in `macros`. The
 //! [`export_fmi2!`](crate::export_fmi2) macro, expanded once in each cdylib crate, exports
 //! them under their standard names and checks every signature against the bindgen type
 //! from the FMI 2.0 headers (`const _: fmi2DoStepTYPE = Some(fmi2DoStep);`).
@@ -14,7 +17,16 @@
 //! `fmi2FMUstate` need not be valid at all: it is looked up among the instance's own
 //! states by its address and never dereferenced, so a state of another FMU, a freed state
 //! or a stray pointer is refused with `fmi2Error`.
+// Every function here has the one safety contract above, so none repeats it in a
+// `# Safety` section.
 #![allow(clippy::missing_safety_doc)]
+
+mod macros;
+mod states;
+mod values;
+
+pub use states::*;
+pub use values::*;
 
 use std::ffi::{CStr, CString};
 use std::os::raw::c_char;
@@ -46,6 +58,8 @@ unsafe fn str_arg<'a>(p: fmi2String) -> Option<&'a str> {
     if p.is_null() {
         None
     } else {
+        // SAFETY: `p` is not NULL and, by the caller's contract, a NUL-terminated string
+        // that outlives `'a`.
         unsafe { CStr::from_ptr(p) }.to_str().ok()
     }
 }
@@ -62,6 +76,8 @@ unsafe fn slice_in<'a, T>(
     } else if p.is_null() {
         Err(null_argument(function, what))
     } else {
+        // SAFETY: `p` is not NULL and, by the caller's contract, points to `n` initialised
+        // elements that outlive `'a` and are not written meanwhile.
         Ok(unsafe { std::slice::from_raw_parts(p, n) })
     }
 }
@@ -78,6 +94,8 @@ unsafe fn slice_out<'a, T>(
     } else if p.is_null() {
         Err(null_argument(function, what))
     } else {
+        // SAFETY: `p` is not NULL and, by the caller's contract, points to `n` writable
+        // elements that outlive `'a` and that nothing else reads or writes meanwhile.
         Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
     }
 }
@@ -112,6 +130,9 @@ unsafe fn call_logger(
 ) {
     let category = CString::new(category).unwrap_or_default();
     let message = c_message(message);
+    // SAFETY: `logger` is the importer's callback with its own environment; the strings
+    // live through the call and the message has every `%` doubled, so the variadic call
+    // reads no further arguments.
     unsafe {
         logger(
             env,
@@ -129,6 +150,9 @@ unsafe fn with_instance<M: FmuModel>(
     function: &'static str,
     body: impl FnOnce(&mut Instance<M>) -> Result<Status, FmuError>,
 ) -> fmi2Status {
+    // SAFETY: `c` is NULL (refused) or, by the caller's contract, the pointer `instantiate`
+    // made with `Box::into_raw` and not yet freed; FMI calls on one instance do not
+    // overlap, so this is the only reference to it.
     let Some(instance) = (unsafe { (c as *mut Instance<M>).as_mut() }) else {
         return ERROR;
     };
@@ -177,13 +201,19 @@ pub unsafe fn instantiate<M: FmuModel>(
     logging_on: fmi2Boolean,
 ) -> fmi2Component {
     let result = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: `functions` is NULL or the importer's callback struct, valid through this
+        // call.
         let callbacks = unsafe { functions.as_ref() };
         let logger = callbacks.and_then(|f| f.logger.map(|l| (l, f.componentEnvironment)));
+        // SAFETY: `instanceName` is NULL or a NUL-terminated string (the module's
+        // contract).
         let name = unsafe { str_arg(instance_name) }.unwrap_or("");
         let c_name = CString::new(name).unwrap_or_default();
         let refuse = |message: String| {
             if let Some((log, env)) = logger {
                 let message = format!("fmi2Instantiate: {message}");
+                // SAFETY: the importer's own logger and environment, during the call that
+                // passed them.
                 unsafe {
                     call_logger(
                         log,
@@ -206,6 +236,8 @@ pub unsafe fn instantiate<M: FmuModel>(
                 M::MODEL_IDENTIFIER
             ));
         }
+        // SAFETY: `fmuResourceLocation` is NULL or a NUL-terminated string (the module's
+        // contract).
         let model = match start_values::load::<M>(unsafe { str_arg(resource_location) }) {
             Ok(model) => model,
             Err(e) => return refuse(e.one_line()),
@@ -213,12 +245,16 @@ pub unsafe fn instantiate<M: FmuModel>(
         let sink: Option<LogSink> = logger.map(|(log, env)| {
             let c_name = c_name.clone();
             Box::new(
+                // SAFETY: the importer keeps the callbacks and their environment valid for
+                // the instance's lifetime (FMI 2.0, section 2.1.5), and the sink lives no
+                // longer than the instance.
                 move |level: LogLevel, category: &str, message: &str| unsafe {
                     call_logger(log, env, &c_name, level, category, message)
                 },
             ) as LogSink
         });
         let instance = Instance::new(name, model, sink, logging_on != 0);
+        // SAFETY: `fmuGUID` is NULL or a NUL-terminated string (the module's contract).
         let given = unsafe { str_arg(guid) }.unwrap_or("");
         if given != instance.guid() {
             return refuse(format!(
@@ -235,6 +271,9 @@ pub unsafe fn instantiate<M: FmuModel>(
 pub unsafe fn free_instance<M: FmuModel>(c: fmi2Component) {
     if !c.is_null() {
         let _ = catch_unwind(AssertUnwindSafe(|| {
+            // SAFETY: `c` is not NULL and, by the caller's contract, came from
+            // `Box::into_raw` of an `Instance<M>` in `instantiate`; the importer frees it
+            // once and uses it no more.
             drop(unsafe { Box::from_raw(c as *mut Instance<M>) })
         }));
     }
@@ -248,6 +287,9 @@ pub unsafe fn set_debug_logging<M: FmuModel>(
     categories: *const fmi2String,
 ) -> fmi2Status {
     let function = "fmi2SetDebugLogging";
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; `categories` is NULL or holds `n_categories` pointers, each
+    // NULL (refused) or a NUL-terminated string.
     unsafe {
         with_instance::<M>(c, function, |inst| {
             let pointers = slice_in(function, "categories", categories, n_categories)?;
@@ -269,6 +311,8 @@ pub unsafe fn setup_experiment<M: FmuModel>(
     stop_time_defined: fmi2Boolean,
     stop_time: fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; no other pointer is passed.
     unsafe {
         with_instance::<M>(c, "fmi2SetupExperiment", |inst| {
             inst.setup_experiment(start_time, (stop_time_defined != 0).then_some(stop_time))
@@ -278,6 +322,8 @@ pub unsafe fn setup_experiment<M: FmuModel>(
 
 /// `fmi2EnterInitializationMode`.
 pub unsafe fn enter_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; no other pointer is passed.
     unsafe {
         with_instance::<M>(c, "fmi2EnterInitializationMode", |i| {
             i.enter_initialization_mode()
@@ -287,6 +333,8 @@ pub unsafe fn enter_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2St
 
 /// `fmi2ExitInitializationMode`.
 pub unsafe fn exit_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; no other pointer is passed.
     unsafe {
         with_instance::<M>(c, "fmi2ExitInitializationMode", |i| {
             i.exit_initialization_mode()
@@ -296,270 +344,16 @@ pub unsafe fn exit_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Sta
 
 /// `fmi2Terminate`.
 pub unsafe fn terminate<M: FmuModel>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; no other pointer is passed.
     unsafe { with_instance::<M>(c, "fmi2Terminate", |i| i.terminate()) }
 }
 
 /// `fmi2Reset`.
 pub unsafe fn reset<M: FmuModel>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; no other pointer is passed.
     unsafe { with_instance::<M>(c, "fmi2Reset", |i| i.reset()) }
-}
-
-/// `fmi2GetReal`.
-pub unsafe fn get_real<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    let f = "fmi2GetReal";
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            i.get_real(
-                slice_in(f, "vr", vr, nvr)?,
-                slice_out(f, "value", value, nvr)?,
-            )
-        })
-    }
-}
-
-/// `fmi2GetInteger`.
-pub unsafe fn get_integer<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    let f = "fmi2GetInteger";
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            i.get_integer(
-                slice_in(f, "vr", vr, nvr)?,
-                slice_out(f, "value", value, nvr)?,
-            )
-        })
-    }
-}
-
-/// `fmi2GetBoolean`: this FMU has no Boolean variables.
-pub unsafe fn get_boolean<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    let f = "fmi2GetBoolean";
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            slice_out(f, "value", value, nvr)?;
-            i.get_none(f, slice_in(f, "vr", vr, nvr)?)
-        })
-    }
-}
-
-/// `fmi2GetString`: this FMU has no String variables.
-pub unsafe fn get_string<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2String,
-) -> fmi2Status {
-    let f = "fmi2GetString";
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            slice_out(f, "value", value, nvr)?;
-            i.get_none(f, slice_in(f, "vr", vr, nvr)?)
-        })
-    }
-}
-
-/// `fmi2SetReal`.
-pub unsafe fn set_real<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Real,
-) -> fmi2Status {
-    let f = "fmi2SetReal";
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            i.set_real(
-                slice_in(f, "vr", vr, nvr)?,
-                slice_in(f, "value", value, nvr)?,
-            )
-        })
-    }
-}
-
-/// `fmi2SetInteger`.
-pub unsafe fn set_integer<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Integer,
-) -> fmi2Status {
-    let f = "fmi2SetInteger";
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            i.set_integer(
-                slice_in(f, "vr", vr, nvr)?,
-                slice_in(f, "value", value, nvr)?,
-            )
-        })
-    }
-}
-
-/// `fmi2SetBoolean`: this FMU has no Boolean variables.
-pub unsafe fn set_boolean<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Boolean,
-) -> fmi2Status {
-    let f = "fmi2SetBoolean";
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            slice_in(f, "value", value, nvr)?;
-            i.set_none(f, slice_in(f, "vr", vr, nvr)?)
-        })
-    }
-}
-
-/// `fmi2SetString`: this FMU has no String variables.
-pub unsafe fn set_string<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2String,
-) -> fmi2Status {
-    let f = "fmi2SetString";
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            slice_in(f, "value", value, nvr)?;
-            i.set_none(f, slice_in(f, "vr", vr, nvr)?)
-        })
-    }
-}
-
-// FMU states. A `fmi2FMUstate` is the address of a snapshot the instance owns (see
-// `Instance::get_fmu_state`); these functions pass the importer's pointer to the instance
-// as a value to look up and never dereference it, so a state of another instance or
-// another FMU, a freed state or garbage is refused without being read. The only pointers
-// read or written here are the out-parameters and buffers the standard gives.
-
-/// `fmi2GetFMUstate`: a new state for `*state == NULL`, else `*state` (a state of this
-/// instance) overwritten in place.
-pub unsafe fn get_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    let f = "fmi2GetFMUstate";
-    // SAFETY: `c` is NULL or this library's live instance (the contract above), checked by
-    // `with_instance`; the pointers read inside are documented where they are read.
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            // SAFETY: `state` is NULL (refused) or points to the importer's FMUstate
-            // variable, which the standard requires to be valid for reading and writing.
-            let slot = state.as_mut().ok_or_else(|| null_argument(f, "FMUstate"))?;
-            *slot = i.get_fmu_state(*slot)?;
-            Ok(Status::Ok)
-        })
-    }
-}
-
-/// `fmi2SetFMUstate`: only a state of this instance is accepted.
-pub unsafe fn set_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    // SAFETY: `c` is NULL or this library's live instance, checked by `with_instance`;
-    // `state` is only compared with the instance's own states, never read through.
-    unsafe { with_instance::<M>(c, "fmi2SetFMUstate", |i| i.set_fmu_state(state)) }
-}
-
-/// `fmi2FreeFMUstate`: frees a state of this instance and sets `*state` to NULL.
-pub unsafe fn free_fmu_state<M: FmuModel>(
-    c: fmi2Component,
-    state: *mut fmi2FMUstate,
-) -> fmi2Status {
-    let f = "fmi2FreeFMUstate";
-    // SAFETY: as in `get_fmu_state`; `*state` is only compared, never read through.
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            // SAFETY: `state` is NULL (ignored, as the standard says) or points to the
-            // importer's FMUstate variable, valid for reading and writing.
-            if let Some(slot) = state.as_mut() {
-                i.free_fmu_state(*slot)?;
-                *slot = ptr::null_mut();
-            } else {
-                i.require_any(f)?;
-            }
-            Ok(Status::Ok)
-        })
-    }
-}
-
-/// `fmi2SerializedFMUstateSize`.
-pub unsafe fn serialized_fmu_state_size<M: FmuModel>(
-    c: fmi2Component,
-    state: fmi2FMUstate,
-    size: *mut usize,
-) -> fmi2Status {
-    let f = "fmi2SerializedFMUstateSize";
-    // SAFETY: as in `get_fmu_state`; `state` is only compared, never read through.
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            // SAFETY: `size` is NULL (refused) or the importer's writable size_t.
-            let out = size.as_mut().ok_or_else(|| null_argument(f, "size"))?;
-            *out = i.serialize(f, state)?.len();
-            Ok(Status::Ok)
-        })
-    }
-}
-
-/// `fmi2SerializeFMUstate`.
-pub unsafe fn serialize_fmu_state<M: FmuModel>(
-    c: fmi2Component,
-    state: fmi2FMUstate,
-    bytes: *mut fmi2Byte,
-    size: usize,
-) -> fmi2Status {
-    let f = "fmi2SerializeFMUstate";
-    // SAFETY: as in `get_fmu_state`; `state` is only compared, never read through.
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            let data = i.serialize(f, state)?;
-            if data.len() > size {
-                return Err(FmuError::BadArgument {
-                    function: f,
-                    message: format!(
-                        "size {size} is smaller than the serialized state ({} bytes)",
-                        data.len()
-                    ),
-                });
-            }
-            // SAFETY: the importer's buffer holds `size` bytes, at least `data.len()`.
-            let out = slice_out(f, "serializedState", bytes.cast::<u8>(), data.len())?;
-            out.copy_from_slice(&data);
-            Ok(Status::Ok)
-        })
-    }
-}
-
-/// `fmi2DeSerializeFMUstate`: a new state of this instance, from bytes that
-/// `fmi2SerializeFMUstate` of the same model description wrote and that pass the checks of
-/// initialization.
-pub unsafe fn deserialize_fmu_state<M: FmuModel>(
-    c: fmi2Component,
-    bytes: *const fmi2Byte,
-    size: usize,
-    state: *mut fmi2FMUstate,
-) -> fmi2Status {
-    let f = "fmi2DeSerializeFMUstate";
-    // SAFETY: as in `get_fmu_state`.
-    unsafe {
-        with_instance::<M>(c, f, |i| {
-            // SAFETY: the importer's buffer holds `size` bytes.
-            let data = slice_in(f, "serializedState", bytes.cast::<u8>(), size)?;
-            // SAFETY: `state` is NULL (refused) or the importer's writable FMUstate.
-            let slot = state.as_mut().ok_or_else(|| null_argument(f, "FMUstate"))?;
-            *slot = i.deserialize(data)?;
-            Ok(Status::Ok)
-        })
-    }
 }
 
 /// `fmi2GetDirectionalDerivative`: not provided.
@@ -573,6 +367,9 @@ pub unsafe fn get_directional_derivative<M: FmuModel>(
     _dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
     let function = "fmi2GetDirectionalDerivative";
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; the other pointers are not read (the function is not
+    // provided).
     unsafe {
         with_instance::<M>(c, function, |i| {
             i.require_any(function)?;
@@ -593,6 +390,9 @@ pub unsafe fn set_real_input_derivatives<M: FmuModel>(
     _value: *const fmi2Real,
 ) -> fmi2Status {
     let function = "fmi2SetRealInputDerivatives";
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; the other pointers are not read (the function is not
+    // provided).
     unsafe {
         with_instance::<M>(c, function, |i| {
             i.require_any(function)?;
@@ -613,6 +413,9 @@ pub unsafe fn get_real_output_derivatives<M: FmuModel>(
     _value: *mut fmi2Real,
 ) -> fmi2Status {
     let function = "fmi2GetRealOutputDerivatives";
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; the other pointers are not read (the function is not
+    // provided).
     unsafe {
         with_instance::<M>(c, function, |i| {
             i.require_any(function)?;
@@ -631,12 +434,16 @@ pub unsafe fn do_step<M: FmuModel>(
     h: fmi2Real,
     _no_set_fmu_state_prior: fmi2Boolean,
 ) -> fmi2Status {
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; no other pointer is passed.
     unsafe { with_instance::<M>(c, "fmi2DoStep", |i| i.do_step(t, h)) }
 }
 
 /// `fmi2CancelStep`: steps are synchronous, so there is never one to cancel.
 pub unsafe fn cancel_step<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     let function = "fmi2CancelStep";
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; no other pointer is passed.
     unsafe {
         with_instance::<M>(c, function, |i| {
             i.require_any(function)?;
@@ -663,6 +470,9 @@ pub unsafe fn get_status<M: FmuModel>(
     value: *mut fmi2Status,
 ) -> fmi2Status {
     let f = "fmi2GetStatus";
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; `value` is NULL (refused) or the importer's writable
+    // variable.
     unsafe {
         with_instance::<M>(c, f, |i| {
             i.require_status(f)?;
@@ -679,6 +489,9 @@ pub unsafe fn get_real_status<M: FmuModel>(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     let f = "fmi2GetRealStatus";
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; `value` is NULL (refused) or the importer's writable
+    // variable.
     unsafe {
         with_instance::<M>(c, f, |i| {
             let out = value.as_mut().ok_or_else(|| null_argument(f, "value"))?;
@@ -700,6 +513,9 @@ pub unsafe fn get_integer_status<M: FmuModel>(
     value: *mut fmi2Integer,
 ) -> fmi2Status {
     let f = "fmi2GetIntegerStatus";
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; `value` is NULL (refused) or the importer's writable
+    // variable.
     unsafe {
         with_instance::<M>(c, f, |i| {
             i.require_status(f)?;
@@ -716,6 +532,9 @@ pub unsafe fn get_boolean_status<M: FmuModel>(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     let f = "fmi2GetBooleanStatus";
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; `value` is NULL (refused) or the importer's writable
+    // variable.
     unsafe {
         with_instance::<M>(c, f, |i| {
             i.require_status(f)?;
@@ -737,6 +556,9 @@ pub unsafe fn get_string_status<M: FmuModel>(
     value: *mut fmi2String,
 ) -> fmi2Status {
     let f = "fmi2GetStringStatus";
+    // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
+    // `with_instance` checks; `value` is NULL (refused) or the importer's writable
+    // variable.
     unsafe {
         with_instance::<M>(c, f, |i| {
             i.require_status(f)?;
@@ -744,89 +566,6 @@ pub unsafe fn get_string_status<M: FmuModel>(
             Ok(discard(i, f, kind))
         })
     }
-}
-
-/// One exported function: `#[no_mangle]`, forwarding to its generic implementation, with
-/// its signature checked against the bindgen type.
-#[doc(hidden)]
-#[macro_export]
-macro_rules! __fmi2_export {
-    ($name:ident : $ty:ident ( $($arg:ident : $argty:ty),* ) -> $ret:ty = $imp:expr) => {
-        #[doc = concat!("`", stringify!($name), "` of the FMI 2.0 standard; see `scara_fmu::export`.")]
-        #[allow(unsafe_code, clippy::missing_safety_doc)]
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $name($($arg: $argty),*) -> $ret {
-            // SAFETY: the importer passes pointers as the FMI 2.0 standard requires
-            // (see the safety contract in `scara_fmu::export`).
-            #[allow(unsafe_code)]
-            unsafe {
-                $imp($($arg),*)
-            }
-        }
-        const _: $crate::sys::$ty = Some($name);
-    };
-}
-
-/// Export every `fmi2*` function of the FMI 2.0 common and co-simulation API for the model
-/// type `$model` (an [`FmuModel`]). Expand it once, at the root of a cdylib crate whose
-/// library is named after the model's identifier.
-#[macro_export]
-macro_rules! export_fmi2 {
-    ($model:ty) => {
-        use $crate::sys::{
-            fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate,
-            fmi2Integer, fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, fmi2Type,
-            fmi2ValueReference,
-        };
-        use $crate::export as imp;
-
-        $crate::__fmi2_export!(fmi2GetTypesPlatform: fmi2GetTypesPlatformTYPE() -> *const ::std::os::raw::c_char = imp::get_types_platform);
-        $crate::__fmi2_export!(fmi2GetVersion: fmi2GetVersionTYPE() -> *const ::std::os::raw::c_char = imp::get_version);
-        $crate::__fmi2_export!(fmi2SetDebugLogging: fmi2SetDebugLoggingTYPE(c: fmi2Component, logging_on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status = imp::set_debug_logging::<$model>);
-        $crate::__fmi2_export!(fmi2Instantiate: fmi2InstantiateTYPE(name: fmi2String, kind: fmi2Type, guid: fmi2String, resources: fmi2String, functions: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging_on: fmi2Boolean) -> fmi2Component = imp::instantiate::<$model>);
-
-        /// `fmi2FreeInstance` of the FMI 2.0 standard; see `scara_fmu::export`.
-        #[allow(unsafe_code, clippy::missing_safety_doc)]
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-            // SAFETY: `c` is NULL or came from this library's fmi2Instantiate.
-            #[allow(unsafe_code)]
-            unsafe {
-                imp::free_instance::<$model>(c)
-            }
-        }
-        const _: $crate::sys::fmi2FreeInstanceTYPE = Some(fmi2FreeInstance);
-
-        $crate::__fmi2_export!(fmi2SetupExperiment: fmi2SetupExperimentTYPE(c: fmi2Component, tolerance_defined: fmi2Boolean, tolerance: fmi2Real, start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2Status = imp::setup_experiment::<$model>);
-        $crate::__fmi2_export!(fmi2EnterInitializationMode: fmi2EnterInitializationModeTYPE(c: fmi2Component) -> fmi2Status = imp::enter_initialization_mode::<$model>);
-        $crate::__fmi2_export!(fmi2ExitInitializationMode: fmi2ExitInitializationModeTYPE(c: fmi2Component) -> fmi2Status = imp::exit_initialization_mode::<$model>);
-        $crate::__fmi2_export!(fmi2Terminate: fmi2TerminateTYPE(c: fmi2Component) -> fmi2Status = imp::terminate::<$model>);
-        $crate::__fmi2_export!(fmi2Reset: fmi2ResetTYPE(c: fmi2Component) -> fmi2Status = imp::reset::<$model>);
-        $crate::__fmi2_export!(fmi2GetReal: fmi2GetRealTYPE(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status = imp::get_real::<$model>);
-        $crate::__fmi2_export!(fmi2GetInteger: fmi2GetIntegerTYPE(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status = imp::get_integer::<$model>);
-        $crate::__fmi2_export!(fmi2GetBoolean: fmi2GetBooleanTYPE(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status = imp::get_boolean::<$model>);
-        $crate::__fmi2_export!(fmi2GetString: fmi2GetStringTYPE(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status = imp::get_string::<$model>);
-        $crate::__fmi2_export!(fmi2SetReal: fmi2SetRealTYPE(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status = imp::set_real::<$model>);
-        $crate::__fmi2_export!(fmi2SetInteger: fmi2SetIntegerTYPE(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status = imp::set_integer::<$model>);
-        $crate::__fmi2_export!(fmi2SetBoolean: fmi2SetBooleanTYPE(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status = imp::set_boolean::<$model>);
-        $crate::__fmi2_export!(fmi2SetString: fmi2SetStringTYPE(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String) -> fmi2Status = imp::set_string::<$model>);
-        $crate::__fmi2_export!(fmi2GetFMUstate: fmi2GetFMUstateTYPE(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status = imp::get_fmu_state::<$model>);
-        $crate::__fmi2_export!(fmi2SetFMUstate: fmi2SetFMUstateTYPE(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status = imp::set_fmu_state::<$model>);
-        $crate::__fmi2_export!(fmi2FreeFMUstate: fmi2FreeFMUstateTYPE(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status = imp::free_fmu_state::<$model>);
-        $crate::__fmi2_export!(fmi2SerializedFMUstateSize: fmi2SerializedFMUstateSizeTYPE(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status = imp::serialized_fmu_state_size::<$model>);
-        $crate::__fmi2_export!(fmi2SerializeFMUstate: fmi2SerializeFMUstateTYPE(c: fmi2Component, state: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status = imp::serialize_fmu_state::<$model>);
-        $crate::__fmi2_export!(fmi2DeSerializeFMUstate: fmi2DeSerializeFMUstateTYPE(c: fmi2Component, bytes: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status = imp::deserialize_fmu_state::<$model>);
-        $crate::__fmi2_export!(fmi2GetDirectionalDerivative: fmi2GetDirectionalDerivativeTYPE(c: fmi2Component, unknowns: *const fmi2ValueReference, n_unknown: usize, knowns: *const fmi2ValueReference, n_known: usize, dv_known: *const fmi2Real, dv_unknown: *mut fmi2Real) -> fmi2Status = imp::get_directional_derivative::<$model>);
-        $crate::__fmi2_export!(fmi2SetRealInputDerivatives: fmi2SetRealInputDerivativesTYPE(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, order: *const fmi2Integer, value: *const fmi2Real) -> fmi2Status = imp::set_real_input_derivatives::<$model>);
-        $crate::__fmi2_export!(fmi2GetRealOutputDerivatives: fmi2GetRealOutputDerivativesTYPE(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, order: *const fmi2Integer, value: *mut fmi2Real) -> fmi2Status = imp::get_real_output_derivatives::<$model>);
-        $crate::__fmi2_export!(fmi2DoStep: fmi2DoStepTYPE(c: fmi2Component, t: fmi2Real, h: fmi2Real, no_set_prior: fmi2Boolean) -> fmi2Status = imp::do_step::<$model>);
-        $crate::__fmi2_export!(fmi2CancelStep: fmi2CancelStepTYPE(c: fmi2Component) -> fmi2Status = imp::cancel_step::<$model>);
-        $crate::__fmi2_export!(fmi2GetStatus: fmi2GetStatusTYPE(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status = imp::get_status::<$model>);
-        $crate::__fmi2_export!(fmi2GetRealStatus: fmi2GetRealStatusTYPE(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status = imp::get_real_status::<$model>);
-        $crate::__fmi2_export!(fmi2GetIntegerStatus: fmi2GetIntegerStatusTYPE(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status = imp::get_integer_status::<$model>);
-        $crate::__fmi2_export!(fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status = imp::get_boolean_status::<$model>);
-        $crate::__fmi2_export!(fmi2GetStringStatus: fmi2GetStringStatusTYPE(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status = imp::get_string_status::<$model>);
-    };
 }
 
 #[cfg(test)]
@@ -871,6 +610,8 @@ mod tests {
     fn a_panic_in_the_model_is_an_error_and_the_instance_is_in_the_error_state() {
         let guid = CString::new(crate::description::guid(&Panicky::with_defaults())).unwrap();
         let name = CString::new("panicky").unwrap();
+        // SAFETY: the strings outlive the calls, `c` is used only until it is freed, and
+        // `vr` and `x` are one element each.
         unsafe {
             let c = instantiate::<Panicky>(
                 name.as_ptr(),
