@@ -337,28 +337,15 @@ impl<M: FmuModel> Instance<M> {
         Ok(Status::Ok)
     }
 
-    /// The variable of `vr`, which must be of type `expected`.
-    fn variable(
-        function: &'static str,
-        vr: u32,
-        expected: VariableType,
-    ) -> Result<&'static Variable<M>, FmuError> {
-        let v = M::table()
+    /// The variable of `vr`.
+    fn variable(function: &'static str, vr: u32) -> Result<&'static Variable<M>, FmuError> {
+        M::table()
             .get(ValueReference(vr))
             .ok_or(FmuError::UnknownReference {
                 function,
                 vr,
                 expected: None,
-            })?;
-        if v.variable_type() == expected {
-            Ok(v)
-        } else {
-            Err(FmuError::UnknownReference {
-                function,
-                vr,
-                expected: Some(expected),
             })
-        }
     }
 
     /// The `Real` variable of `vr`.
@@ -367,7 +354,7 @@ impl<M: FmuModel> Instance<M> {
         function: &'static str,
         vr: u32,
     ) -> Result<(&'static Variable<M>, &'static RealAccess<M>), FmuError> {
-        let v = Self::variable(function, vr, VariableType::Real)?;
+        let v = Self::variable(function, vr)?;
         match &v.access {
             Access::Real(real) => Ok((v, real)),
             Access::Enumeration(_) => Err(FmuError::UnknownReference {
@@ -383,7 +370,7 @@ impl<M: FmuModel> Instance<M> {
         function: &'static str,
         vr: u32,
     ) -> Result<(&'static Variable<M>, &'static EnumerationAccess<M>), FmuError> {
-        let v = Self::variable(function, vr, VariableType::Enumeration)?;
+        let v = Self::variable(function, vr)?;
         match &v.access {
             Access::Enumeration(e) => Ok((v, e)),
             Access::Real(_) => Err(FmuError::UnknownReference {
