@@ -224,7 +224,8 @@ const ROBOT: RobotRanges = RobotParams::RANGES;
 const FRICTION: FrictionRanges = FrictionParams::RANGES;
 const SIGN: SignRanges = SignFunction::RANGES;
 
-static VARIABLES: [Variable<ControllerFmu>; 56] = [
+/// The variable table, in value-reference order: adding a variable is adding its row.
+static VARIABLES: &[Variable<ControllerFmu>] = &[
     signal!(IN.q[0], q1, "Measured joint 1 angle"),
     signal!(IN.q[1], q2, "Measured joint 2 angle"),
     signal!(IN.dq[0], dq1, "Measured joint 1 velocity"),
@@ -290,7 +291,7 @@ impl FmuModel for ControllerFmu {
     const DIRECT_FEEDTHROUGH: bool = true;
 
     fn table() -> Table<Self> {
-        Table::new(&VARIABLES)
+        Table::new(VARIABLES)
     }
 
     fn with_defaults() -> Self {

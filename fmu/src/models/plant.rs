@@ -154,7 +154,8 @@ pub const INTERNAL_STEP: Range = StepSettings::RANGES.substep.named("internal_st
 /// allows communication steps of up to 1e5 `internal_step` (10 s at the default 1e-4 s).
 pub const MAX_INTERNAL_STEPS: u64 = 100_000;
 
-static VARIABLES: [Variable<PlantFmu>; 45] = [
+/// The variable table, in value-reference order: adding a variable is adding its row.
+static VARIABLES: &[Variable<PlantFmu>] = &[
     input(TAU[0].name, TAU[0], Variability::Continuous, "Joint 1 torque, held over the step", |m| m.tau[0], |m, v| m.tau[0] = v),
     input(TAU[1].name, TAU[1], Variability::Continuous, "Joint 2 torque, held over the step", |m| m.tau[1], |m, v| m.tau[1] = v),
     output("q1", Causality::Output, Unit::Rad, Variability::Continuous, "Joint 1 angle", |m| angles(&m.x)[0]),
@@ -209,7 +210,7 @@ impl FmuModel for PlantFmu {
     const DIRECT_FEEDTHROUGH: bool = false;
 
     fn table() -> Table<Self> {
-        Table::new(&VARIABLES)
+        Table::new(VARIABLES)
     }
 
     fn with_defaults() -> Self {

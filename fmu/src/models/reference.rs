@@ -181,7 +181,8 @@ macro_rules! out {
     };
 }
 
-static VARIABLES: [Variable<ReferenceFmu>; 43] = [
+/// The variable table, in value-reference order: adding a variable is adding its row.
+static VARIABLES: &[Variable<ReferenceFmu>] = &[
     out!(
         "qd1",
         qd1,
@@ -432,7 +433,7 @@ impl FmuModel for ReferenceFmu {
     const DIRECT_FEEDTHROUGH: bool = false;
 
     fn table() -> Table<Self> {
-        Table::new(&VARIABLES)
+        Table::new(VARIABLES)
     }
 
     fn with_defaults() -> Self {
