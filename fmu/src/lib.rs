@@ -9,11 +9,15 @@
 //! `fmu/controller` and `fmu/reference`, into every `fmi2*` function of the common and
 //! co-simulation API, each checked against its bindgen type from the FMI 2.0 headers
 //! (`fmi-sys`). [`package::build_fmus`] writes the `.fmu` archives and the `.ssp`;
-//! [`import`] loads an archive back and drives it through the C interface.
+//! [`import`] loads an archive back and drives it through the C interface, with the
+//! table of FMI functions ([`import::Fmi2Functions`]) that the FMU crates' in-process
+//! boundary tests fill from the exported functions ([`fmi2_functions!`]).
 
 pub mod description;
 pub mod enumerations;
 pub mod error;
+// The two modules at the C interface, the only ones allowed unsafe code (every block with
+// its `SAFETY` comment): the exported functions, and the calls into a loaded FMU.
 #[allow(unsafe_code)]
 pub mod export;
 #[allow(unsafe_code)]
