@@ -14,6 +14,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::Mutex;
 use std::time::Instant;
 
 use scara_identify::{
@@ -41,14 +42,27 @@ fn fit(path: &Path, reference: bool) {
     let log = ExperimentLog::read(path, &options).expect("a valid log");
     let read = start.elapsed().as_secs_f64();
     let rss_read = peak_rss_mb().unwrap_or(f64::NAN);
+    // Wall time of each stage of the fit, as its progress reports them.
+    let stages: Mutex<Option<(String, Instant)>> = Mutex::new(None);
     let fitted = identify(
         std::slice::from_ref(&log),
         None,
         &RobotParams::default(),
         &FitSettings::default(),
-        &|_, _| {},
+        &|stage, _| {
+            let mut last = stages.lock().expect("stage lock");
+            if last.as_ref().is_none_or(|(s, _)| s != stage) {
+                if let Some((s, t)) = last.take() {
+                    println!("  {s}: {:.2} s", t.elapsed().as_secs_f64());
+                }
+                *last = Some((stage.to_string(), Instant::now()));
+            }
+        },
     )
     .expect("the fit runs");
+    if let Some((s, t)) = stages.lock().expect("stage lock").take() {
+        println!("  {s}: {:.2} s", t.elapsed().as_secs_f64());
+    }
     let total = start.elapsed().as_secs_f64();
     let report = &fitted.report;
     println!(

@@ -36,6 +36,11 @@ use crate::regressor::{MassRegressor, NonlinearParams};
 use crate::report::ParameterEstimate;
 use crate::stats;
 use crate::sweep::{Motion, PointSet, Sums, Weights};
+use rayon::prelude::*;
+
+/// Kept samples per chunk of a parallel sweep ([`Dataset::sweep_chunks`]): long enough
+/// that the filters' warm-up before each costs a few per cent of it.
+const CHUNK: usize = 1 << 16;
 
 /// One log after preprocessing.
 #[derive(Debug, Clone)]
@@ -138,6 +143,63 @@ pub struct Dataset {
 
 /// A point `p` of the nonlinear parameters with its linear solution `x`.
 pub(crate) type Solved = (NonlinearParams, [f64; NL]);
+
+/// Pairs `(a, b)`, `a ≤ b`, of the upper triangle of `JᵀJ` over the nonlinear parameters.
+const PAIRS: usize = NN * (NN + 1) / 2;
+
+/// The sums of [`Dataset::projected_linearisation`]: `Σ r²`, the upper triangle of `JᵀJ`
+/// row by row, and `Jᵀr`, with `J` by forward differences.
+struct Linearised {
+    rr: f64,
+    jtj: [f64; PAIRS],
+    jtr: [f64; NN],
+}
+
+impl Linearised {
+    fn new() -> Self {
+        // `Iterator::sum` of floats starts from −0.
+        Self {
+            rr: -0.0,
+            jtj: [-0.0; PAIRS],
+            jtr: [-0.0; NN],
+        }
+    }
+
+    /// Add one residual: `r(0)` at the base, `r(k + 1)` at the neighbour of column `k`
+    /// (a step `h` away), a zero column where there is none.
+    #[inline]
+    fn add(&mut self, columns: &[Option<(Solved, f64)>; NN], r: impl Fn(usize) -> f64) {
+        let r0 = r(0);
+        self.rr += r0 * r0;
+        let mut jac = [0.0; NN];
+        for (k, c) in columns.iter().enumerate() {
+            if let Some((_, h)) = c {
+                jac[k] = (r(k + 1) - r0) / h;
+            }
+        }
+        let mut pair = 0;
+        for a in 0..NN {
+            for b in a..NN {
+                self.jtj[pair] += jac[a] * jac[b];
+                pair += 1;
+            }
+            self.jtr[a] += jac[a] * r0;
+        }
+    }
+
+    /// Add the sums of another part of the data.
+    fn merge(&mut self, other: &Self) {
+        self.rr += other.rr;
+        self.jtj
+            .iter_mut()
+            .zip(&other.jtj)
+            .for_each(|(a, b)| *a += b);
+        self.jtr
+            .iter_mut()
+            .zip(&other.jtr)
+            .for_each(|(a, b)| *a += b);
+    }
+}
 
 impl Dataset {
     /// Preprocess `logs` for the robot geometry and CAD inertias of `robot`.
@@ -334,6 +396,15 @@ impl Dataset {
         }
     }
 
+    /// The row weights, for rows taken in increasing order from `row`.
+    fn weights_from(&self, row: usize) -> Weights<'_> {
+        let mut w = self.weights();
+        if let Some(lists) = &w.lists {
+            w.next = [0, 1].map(|i| lists[i].partition_point(|&(r, _)| (r as usize) < row));
+        }
+        w
+    }
+
     /// The fixed columns of both joints at kept row `row`.
     #[inline]
     fn fixed(&self, row: usize) -> [Fixed; 2] {
@@ -421,6 +492,86 @@ impl Dataset {
         }
     }
 
+    /// The rows of one of [`Dataset::sweep_chunks`]'s chunks of the kept samples: the log,
+    /// the row of its first kept sample, and the chunk's samples.
+    fn chunks(&self) -> Vec<(usize, usize, std::ops::Range<usize>)> {
+        let mut out = Vec::new();
+        let mut offset = 0;
+        for (l, log) in self.logs.iter().enumerate() {
+            let mut a = log.lo;
+            while a < log.hi {
+                let b = (a + CHUNK).min(log.hi);
+                out.push((l, offset, a..b));
+                a = b;
+            }
+            offset += log.hi - log.lo;
+        }
+        out
+    }
+
+    /// Whether the evaluations sweep in parallel chunks ([`Dataset::sweep_chunks`]):
+    /// where the friction columns of a sweep are too many to keep (a long log).
+    pub(crate) fn chunked(&self) -> bool {
+        !self.tabulates(4 * (1 + NN))
+    }
+
+    /// [`Dataset::sweep_lanes`] over chunks of [`CHUNK`] kept samples in parallel, each
+    /// with its own accumulator: `visit(acc, row, fixed columns, weights, filtered)` for
+    /// the rows of a chunk in order, the accumulators returned in row order. Each chunk's
+    /// filters start a warm-up before it ([`LowPass::filtfilt_chunk`]), so the filtered
+    /// columns equal a sequential sweep's to rounding, and the chunks, hence the numbers,
+    /// do not depend on the threads.
+    fn sweep_chunks<const L: usize, A: Send>(
+        &self,
+        lanes: impl Fn(&[[f64; 2]; 2]) -> [f64; L] + Sync,
+        init: impl Fn() -> A + Sync,
+        visit: impl Fn(&mut A, usize, &[Fixed; 2], [f64; 2], &[f64; L]) + Sync,
+    ) -> Vec<A> {
+        self.chunks()
+            .into_par_iter()
+            .map(|(l, offset, range)| {
+                let log = &self.logs[l];
+                let mut acc = init();
+                let first_row = offset + range.start - log.lo;
+                let mut weights = self.weights_from(first_row);
+                // The first sample the forward pass reads in order.
+                let mut reader = log
+                    .motion
+                    .reader_at(range.start.saturating_sub(log.torque_filter.warm_up()));
+                log.torque_filter.filtfilt_chunk(
+                    log.len,
+                    range,
+                    |k| lanes(&reader.at(&log.motion, k)),
+                    |k, f| {
+                        let row = offset + k - log.lo;
+                        visit(&mut acc, row, &self.fixed(row), weights.at(row), f);
+                    },
+                );
+                acc
+            })
+            .collect()
+    }
+
+    /// The sweep's lanes of the friction columns at the points of `set` for both joints:
+    /// `φ[4p + 2i]`, `φ[4p + 2i + 1]` are `φc, φs` of joint `i` at point `p`.
+    fn friction_lanes<'s, const L: usize>(
+        &self,
+        set: &'s PointSet<'s>,
+    ) -> impl Fn(&[[f64; 2]; 2]) -> [f64; L] + Sync + 's {
+        let (form, sign) = (self.gaussian, self.sign);
+        move |m: &[[f64; 2]; 2]| -> [f64; L] {
+            let mut out = [0.0; L];
+            for i in 0..2 {
+                let sample = FrictionSample::new(form, sign, m[i][0], m[i][1]);
+                set.columns(&sample, |j, (c, s)| {
+                    out[4 * j + 2 * i] = c;
+                    out[4 * j + 2 * i + 1] = s;
+                });
+            }
+            out
+        }
+    }
+
     /// [`Dataset::sweep_lanes`] of the parallel-filtered friction columns at `points`:
     /// `φ[4p + 2i]`, `φ[4p + 2i + 1]` are `φc, φs` of joint `i` at point `p` (`L = 4 ×`
     /// points).
@@ -431,19 +582,7 @@ impl Dataset {
     ) {
         assert_eq!(L, 4 * points.len(), "four lanes per point");
         let set = PointSet::new(points);
-        let (form, sign) = (self.gaussian, self.sign);
-        let lanes = |m: &[[f64; 2]; 2]| -> [f64; L] {
-            let mut out = [0.0; L];
-            for i in 0..2 {
-                let sample = FrictionSample::new(form, sign, m[i][0], m[i][1]);
-                set.columns(&sample, |j, (c, s)| {
-                    out[4 * j + 2 * i] = c;
-                    out[4 * j + 2 * i + 1] = s;
-                });
-            }
-            out
-        };
-        self.sweep_lanes(lanes, visit);
+        self.sweep_lanes(self.friction_lanes::<L>(&set), visit);
     }
 
     /// [`Dataset::sweep`] of one joint: `φ[2p]`, `φ[2p + 1]` are `φc, φs` of `joint` at
@@ -480,15 +619,11 @@ impl Dataset {
         mut table: Option<&mut Vec<[f64; L]>>,
     ) -> [(SMatrix<f64, NL, NL>, SVector<f64, NL>); P] {
         // Per joint: φc and φs times [Y_m1, Y_m2, Y_m4, v] and y, then φc φs, φc², φs².
-        let mut sums: [Sums<26>; P] = std::array::from_fn(|_| Sums::new(self.n));
-        if let Some(t) = table.as_deref_mut() {
-            t.clear();
-            t.reserve_exact(self.n);
-        }
-        self.sweep::<L>(points, |row, fixed, w, phi| {
-            if let Some(t) = table.as_deref_mut() {
-                t.push(*phi);
-            }
+        let add = |sums: &mut [Sums<26>; P],
+                   row: usize,
+                   fixed: &[Fixed; 2],
+                   w: [f64; 2],
+                   phi: &[f64; L]| {
             for (j, sums) in sums.iter_mut().enumerate() {
                 let mut t = [0.0; 26];
                 for i in 0..2 {
@@ -508,6 +643,32 @@ impl Dataset {
                 }
                 sums.add(row, &t);
             }
+        };
+        let new_sums = || -> [Sums<26>; P] { std::array::from_fn(|_| Sums::new(self.n)) };
+        if table.is_none() && self.chunked() {
+            assert_eq!(L, 4 * P, "four lanes per point");
+            let set = PointSet::new(points);
+            let parts = self.sweep_chunks(self.friction_lanes::<L>(&set), new_sums, add);
+            let mut totals = [[0.0; 26]; P];
+            for part in &parts {
+                for (total, sums) in totals.iter_mut().zip(part) {
+                    for (t, s) in total.iter_mut().zip(sums.totals()) {
+                        *t += s;
+                    }
+                }
+            }
+            return totals.map(|t| self.assemble_normal_equations(&t));
+        }
+        let mut sums = new_sums();
+        if let Some(t) = table.as_deref_mut() {
+            t.clear();
+            t.reserve_exact(self.n);
+        }
+        self.sweep::<L>(points, |row, fixed, w, phi| {
+            if let Some(t) = table.as_deref_mut() {
+                t.push(*phi);
+            }
+            add(&mut sums, row, fixed, w, phi);
         });
         sums.map(|s| self.assemble_normal_equations(&s.totals()))
     }
@@ -604,30 +765,31 @@ impl Dataset {
                 xs[k + 1] = *x;
             }
         }
-        const PAIRS: usize = NN * (NN + 1) / 2;
-        let mut rr = -0.0;
-        let mut jtj = [-0.0; PAIRS];
-        let mut jtr = [-0.0; NN];
-        for i in 0..2 {
+        let mut sums = Linearised::new();
+        if table.is_none() && self.chunked() {
+            // Both joints in one sweep of parallel chunks; the chunks' sums in row order.
+            let set = PointSet::new(&points);
+            let parts = self.sweep_chunks(
+                self.friction_lanes::<{ 4 * (NN + 1) }>(&set),
+                Linearised::new,
+                |acc: &mut Linearised, _, fixed, w, phi| {
+                    for i in 0..2 {
+                        let s = scale * w[i].sqrt();
+                        acc.add(columns, |j| {
+                            let phi = (phi[4 * j + 2 * i], phi[4 * j + 2 * i + 1]);
+                            s * fixed[i].projected(i, &xs[j], phi)
+                        });
+                    }
+                },
+            );
+            parts.iter().for_each(|p| sums.merge(p));
+        }
+        for i in (0..2).filter(|_| table.is_some() || !self.chunked()) {
             let mut add = |fixed: &Fixed, w: f64, phi: &[f64; 2 * (NN + 1)]| {
                 let s = scale * w.sqrt();
-                let r = |j: usize| s * fixed.projected(i, &xs[j], (phi[2 * j], phi[2 * j + 1]));
-                let r0 = r(0);
-                rr += r0 * r0;
-                let mut jac = [0.0; NN];
-                for (k, c) in columns.iter().enumerate() {
-                    if let Some((_, h)) = c {
-                        jac[k] = (r(k + 1) - r0) / h;
-                    }
-                }
-                let mut pair = 0;
-                for a in 0..NN {
-                    for b in a..NN {
-                        jtj[pair] += jac[a] * jac[b];
-                        pair += 1;
-                    }
-                    jtr[a] += jac[a] * r0;
-                }
+                sums.add(columns, |j| {
+                    s * fixed.projected(i, &xs[j], (phi[2 * j], phi[2 * j + 1]))
+                });
             };
             match table {
                 // The columns as the sweep of the linear solutions stored them: the same
@@ -644,6 +806,7 @@ impl Dataset {
                 }),
             }
         }
+        let Linearised { rr, jtj, jtr } = sums;
         let mut a = DMatrix::<f64>::zeros(NN, NN);
         let mut pair = 0;
         for p in 0..NN {
@@ -942,5 +1105,67 @@ mod tests {
         assert_eq!(swept, tabulated);
         // And the linear solution of one point is that of the set.
         assert_eq!(data.solve_linear(&points[2]).x, solved[2].x);
+    }
+
+    /// Relative difference of two vectors, by the larger norm.
+    fn relative(a: &[f64], b: &[f64]) -> f64 {
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let diff: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+        norm(&diff) / norm(a).max(norm(b))
+    }
+
+    #[test]
+    fn a_long_log_sweeps_in_parallel_chunks_with_the_numbers_of_one_sweep() {
+        // 110 s at 1 kHz: too many rows to tabulate five points, so the evaluations sweep
+        // in chunks; a table, where asked for, is still filled by one sequential sweep.
+        let log = synthesize(
+            &SynthSettings {
+                duration: 110.0,
+                ..SynthSettings::default()
+            },
+            &standard_excitation(0),
+            "long.csv",
+        )
+        .unwrap();
+        let mut data =
+            Dataset::prepare(&[log], &RobotParams::default(), &FitSettings::default()).unwrap();
+        assert!(data.chunked() && data.chunks().len() > 1);
+        let base = NonlinearParams::from_array([0.05, 1.3, 2.4, 0.25]);
+        // Robust weights, so that each chunk starts reading them in the middle.
+        let x = data.solve_linear(&base).x;
+        data.reweight(
+            &Estimate {
+                linear: x,
+                nonlinear: base,
+            },
+            1.345,
+        );
+        let mut points = [base; 1 + NN];
+        for k in 0..NN {
+            let mut v = base.to_array();
+            v[k] *= 1.0 + 1e-6;
+            points[1 + k] = NonlinearParams::from_array(v);
+        }
+        let mut table = Vec::new();
+        let sequential =
+            data.solve_linear_at::<{ 1 + NN }, { 4 * (1 + NN) }>(&points, Some(&mut table));
+        let chunked = data.solve_linear_at::<{ 1 + NN }, { 4 * (1 + NN) }>(&points, None);
+        for (s, c) in sequential.iter().zip(&chunked) {
+            assert!(relative(&s.x, &c.x) < 1e-10, "{:?} {:?}", s.x, c.x);
+            assert!((s.rss - c.rss).abs() <= 1e-10 * s.rss);
+        }
+        let one = |j: usize| (points[j], sequential[j].x);
+        let columns: [Option<(Solved, f64)>; NN] =
+            std::array::from_fn(|k| Some((one(1 + k), 1e-6 * base.to_array()[k])));
+        let (cost_t, jtj_t, jtr_t) = data.projected_linearisation(&one(0), &columns, Some(&table));
+        let (cost_c, jtj_c, jtr_c) = data.projected_linearisation(&one(0), &columns, None);
+        assert!(
+            (cost_t - cost_c).abs() <= 1e-10 * cost_t,
+            "{cost_t} {cost_c}"
+        );
+        // The Jacobian is a forward difference of step 1e-6: rounding in the residuals
+        // enters it magnified by 1e6.
+        assert!(relative(jtj_t.as_slice(), jtj_c.as_slice()) < 1e-6);
+        assert!(relative(jtr_t.as_slice(), jtr_c.as_slice()) < 1e-6);
     }
 }

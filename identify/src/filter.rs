@@ -224,6 +224,36 @@ impl LowPass {
         &self,
         n: usize,
         range: std::ops::Range<usize>,
+        input: impl FnMut(usize) -> [f64; L],
+        visit: impl FnMut(usize, &[f64; L]),
+    ) {
+        self.filtfilt_range(n, range, false, input, visit);
+    }
+
+    /// [`LowPass::filtfilt_blocks`] of a range that may lie anywhere in the signal: the
+    /// forward pass too starts a warm-up `W` before the range, from the steady state
+    /// there (or at the padded signal's start, if that is nearer), so that the cost is
+    /// that of the range, not of everything before it. The outputs equal `filtfilt`'s to
+    /// rounding, as the backward pass's blocks do. `input` is called as for
+    /// `filtfilt_blocks`, except that the samples in order start a warm-up before the
+    /// range (the padding's reflections only where the warm-up reaches into them).
+    pub(crate) fn filtfilt_chunk<const L: usize>(
+        &self,
+        n: usize,
+        range: std::ops::Range<usize>,
+        input: impl FnMut(usize) -> [f64; L],
+        visit: impl FnMut(usize, &[f64; L]),
+    ) {
+        self.filtfilt_range(n, range, true, input, visit);
+    }
+
+    /// [`LowPass::filtfilt_blocks`] (`warm_forward` false: the forward pass from the
+    /// padded signal's start) or [`LowPass::filtfilt_chunk`] (true).
+    fn filtfilt_range<const L: usize>(
+        &self,
+        n: usize,
+        range: std::ops::Range<usize>,
+        warm_forward: bool,
         mut input: impl FnMut(usize) -> [f64; L],
         mut visit: impl FnMut(usize, &[f64; L]),
     ) {
@@ -249,10 +279,20 @@ impl LowPass {
                 reflect(&last, &input(n - 1 - (j + 1 - pad - n)))
             }
         };
-        let mut forward = Cascade::new(&self.sections, &padded(0));
         // Forward outputs of samples `base..base + ahead.len()` (padded indices).
         let (start, end) = (pad + range.start, pad + range.end);
-        let mut next = 0;
+        let first_read = if warm_forward {
+            start.saturating_sub(self.warm_up)
+        } else {
+            0
+        };
+        // The forward pass from the steady state of its first sample, read once. The
+        // padding (n ≥ 2) or the warm-up puts that sample before the range.
+        debug_assert!(first_read < start, "a sample before the range");
+        let mut v0 = padded(first_read);
+        let mut forward = Cascade::new(&self.sections, &v0);
+        forward.step(&mut v0);
+        let mut next = first_read + 1;
         while next < start {
             let mut v = padded(next);
             forward.step(&mut v);
@@ -289,6 +329,11 @@ impl LowPass {
             ahead.drain(..stop - base);
             base = stop;
         }
+    }
+
+    /// Samples before a range at which [`LowPass::filtfilt_chunk`]'s forward pass starts.
+    pub(crate) fn warm_up(&self) -> usize {
+        self.warm_up
     }
 
     /// Samples of reflected signal added at each end of a signal of `n` samples.
@@ -447,6 +492,49 @@ mod tests {
         );
     }
 
+    #[test]
+    fn a_chunk_anywhere_filters_like_the_whole_signal() {
+        let f = LowPass::butterworth(4, 8.0, 1000.0).unwrap();
+        let n = 300_000;
+        let x: Vec<f64> = (0..n)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                (0.7 * t).sin() + 0.3 * (11.0 * t).cos() + if k % 5000 < 2500 { 0.2 } else { -0.2 }
+            })
+            .collect();
+        let whole = f.filtfilt(&x);
+        for range in [0..1000, 5..70_000, 120_000..190_000, 250_000..n, n - 10..n] {
+            let mut got = Vec::new();
+            // Reads in order, away from the ends (the padding's reflections read up to
+            // `padding` samples from each end), start a warm-up before the range.
+            let middle = f.padding(n) + 1..n - f.padding(n) - 1;
+            let mut last_middle = None::<usize>;
+            f.filtfilt_chunk(
+                n,
+                range.clone(),
+                |k| {
+                    if middle.contains(&k) {
+                        if let Some(prev) = last_middle {
+                            assert!(k == prev + 1, "in order: {prev} then {k}");
+                        } else {
+                            assert!(k + f.warm_up() >= range.start, "warm-up only");
+                        }
+                        last_middle = Some(k);
+                    }
+                    [x[k]]
+                },
+                |k, y| got.push((k, y[0])),
+            );
+            assert_eq!(got.len(), range.len());
+            for (k, y) in got {
+                assert!(
+                    (y - whole[k]).abs() < 1e-13,
+                    "{range:?} at {k}: {y} vs {}",
+                    whole[k]
+                );
+            }
+        }
+    }
     #[test]
     fn bad_designs_are_rejected() {
         assert!(LowPass::butterworth(3, 10.0, 1000.0).is_err());

@@ -14,6 +14,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use scara_models::{RobotParams, SignFunction};
 
+use crate::coarse::coarse_fit;
 use crate::dataset::Dataset;
 use crate::error::IdentifyError;
 use crate::log::ExperimentLog;
@@ -21,7 +22,7 @@ use crate::params::{nonlinear_parameters, Estimate};
 use crate::refine::{refine, RefineSettings};
 use crate::regressor::NonlinearParams;
 use crate::report::{FitReport, FitStatus};
-use crate::search::{default_starts, multi_start, OuterSearch};
+use crate::search::{default_starts, multi_start, OuterSearch, SearchOutcome};
 
 /// Settings of the preprocessing, the search and the statistics.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,6 +75,11 @@ pub struct FitSettings {
     /// so the motion around `t_k` answers to `(τ_{k−1} + τ_k)/2`, not to `τ_k`; without
     /// this half-sample shift the masses come out biased by several per cent.
     pub zero_order_hold: bool,
+    /// Logs of more samples than this (all logs together) are first searched on evenly
+    /// spaced segments of about this many samples, and the search over every sample
+    /// starts where that one ended ([`mod@crate::coarse`]); `None` searches every sample
+    /// from every start.
+    pub coarse_samples: Option<usize>,
 }
 
 impl Default for FitSettings {
@@ -96,6 +102,7 @@ impl Default for FitSettings {
             huber_k: 1.345,
             refine: None,
             zero_order_hold: true,
+            coarse_samples: Some(1 << 17),
         }
     }
 }
@@ -132,6 +139,12 @@ impl FitSettings {
                     "ωs > 0 and d, c, l ≥ 0 needed",
                 ));
             }
+        }
+        if self.coarse_samples == Some(0) {
+            return Err(IdentifyError::setting(
+                "coarse samples",
+                "must be positive (or none)",
+            ));
         }
         if let Some(t) = self.trim {
             if !(t.is_finite() && t >= 0.0) {
@@ -179,9 +192,37 @@ pub fn fit_with_progress(
     settings: &FitSettings,
     progress: Progress,
 ) -> FitReport {
+    fit_searched(data, settings, progress, |data, evaluations| {
+        multi_start(data, settings, progress, evaluations)
+    })
+}
+
+/// [`fit_with_progress`] from `start` alone, which a search on part of the data found
+/// ([`mod@crate::coarse`]): one search from there to convergence, then the robust rounds.
+pub(crate) fn fit_from(
+    data: &mut Dataset,
+    settings: &FitSettings,
+    progress: Progress,
+    start: &NonlinearParams,
+) -> FitReport {
+    let one = FitSettings {
+        starts: vec![*start],
+        search_iterations: settings.polish_iterations,
+        ..settings.clone()
+    };
+    fit_with_progress(data, &one, progress)
+}
+
+/// The fit of `data` with the outer search `search`, which counts its cost evaluations.
+fn fit_searched(
+    data: &mut Dataset,
+    settings: &FitSettings,
+    progress: Progress,
+    search: impl FnOnce(&mut Dataset, &AtomicUsize) -> SearchOutcome,
+) -> FitReport {
     data.reset_weights();
     let evaluations = AtomicUsize::new(0);
-    let outcome = multi_start(data, settings, progress, &evaluations);
+    let outcome = search(data, &evaluations);
     let (nonlinear, swapped_dc) = outcome.end.canonical();
     let solution = data.solve_linear(&nonlinear);
     let status = match solution.failure {
@@ -241,7 +282,15 @@ pub fn identify(
         .transpose()?;
     progress("prepare", 1.0);
     let mut data = data;
-    let mut report = fit_with_progress(&mut data, settings, progress);
+    let mut report = match coarse_fit(logs, robot, settings, progress)? {
+        Some(coarse) => {
+            let mut report = fit_from(&mut data, settings, progress, &coarse.estimate.nonlinear);
+            report.runs = coarse.runs;
+            report.evaluations += coarse.evaluations;
+            report
+        }
+        None => fit_with_progress(&mut data, settings, progress),
+    };
     if let Some(r) = &settings.refine {
         report = refine(logs, robot, &report, r, progress)?;
         report.rms = data.residual_rms(&report.estimate);

@@ -20,6 +20,7 @@
 //! ```
 #![forbid(unsafe_code)]
 
+mod coarse;
 pub mod dataset;
 pub mod error;
 pub mod evaluation;

@@ -429,6 +429,21 @@ impl ExperimentLog {
         (self.time[self.time.len() - 1] - self.time[0]) / (self.time.len() - 1) as f64
     }
 
+    /// Samples `range` of the log as a log of their own, named as the log (a fit on part
+    /// of a long log). The reversals are not counted again.
+    pub(crate) fn segment(&self, range: std::ops::Range<usize>) -> ExperimentLog {
+        let cut = |v: &Vec<f64>| v[range.clone()].to_vec();
+        ExperimentLog {
+            file: self.file.clone(),
+            time: cut(&self.time),
+            q: self.q.each_ref().map(cut),
+            dq: self.dq.as_ref().map(|d| d.each_ref().map(cut)),
+            tau: self.tau.each_ref().map(cut),
+            reference: self.reference.as_ref().map(|r| r.each_ref().map(cut)),
+            reversals: self.reversals,
+        }
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.time.len()

@@ -98,9 +98,11 @@ pub struct FitReport {
     pub gaussian: GaussianForm,
     /// Residuals fitted (both joints).
     pub residuals: usize,
-    /// Cost evaluations of the outer search.
+    /// Cost evaluations of the outer search (on a long log, those on its segments too:
+    /// [`crate::FitSettings::coarse_samples`]).
     pub evaluations: usize,
-    /// The multi-start runs, in the order of the starts.
+    /// The multi-start runs, in the order of the starts (on a long log, those on its
+    /// segments, whose costs are the segments').
     pub runs: Vec<SearchRun>,
     /// The output-error refinement, if one was run: then the estimate, parameters and
     /// correlations above are the refinement's, and this holds what it started from.

@@ -154,28 +154,30 @@ impl<'a> ProjectedProblem<'a> {
     }
 
     /// Linear solutions at `points`: with a table of their friction columns where one is
-    /// asked for, otherwise split over two threads where there are two.
+    /// asked for, in one sweep of parallel chunks where the data sweep so, otherwise
+    /// split over two threads where there are two.
     fn solve_all(
         &self,
         points: &[NonlinearParams; 1 + NN],
         table: Option<&mut Vec<[f64; 4 * (1 + NN)]>>,
     ) -> Vec<Option<Solved>> {
-        let solved: Vec<LinearSolution> = if table.is_some() || self.threads < 2 {
-            self.data
-                .solve_linear_at::<{ 1 + NN }, { 4 * (1 + NN) }>(points, table)
-                .to_vec()
-        } else {
-            let halves = lm::spread(2, 2, |half| {
-                if half == 0 {
-                    let first = [points[0], points[1], points[2]];
-                    self.data.solve_linear_at::<3, 12>(&first, None).to_vec()
-                } else {
-                    let second = [points[3], points[4]];
-                    self.data.solve_linear_at::<2, 8>(&second, None).to_vec()
-                }
-            });
-            halves.concat()
-        };
+        let solved: Vec<LinearSolution> =
+            if table.is_some() || self.threads < 2 || self.data.chunked() {
+                self.data
+                    .solve_linear_at::<{ 1 + NN }, { 4 * (1 + NN) }>(points, table)
+                    .to_vec()
+            } else {
+                let halves = lm::spread(2, 2, |half| {
+                    if half == 0 {
+                        let first = [points[0], points[1], points[2]];
+                        self.data.solve_linear_at::<3, 12>(&first, None).to_vec()
+                    } else {
+                        let second = [points[3], points[4]];
+                        self.data.solve_linear_at::<2, 8>(&second, None).to_vec()
+                    }
+                });
+                halves.concat()
+            };
         points
             .iter()
             .zip(solved)

@@ -27,7 +27,13 @@ pub(crate) struct Motion {
     head: Vec<[f64; 2]>,
     tail_start: usize,
     tail: Vec<[f64; 2]>,
+    /// The acceleration at every [`CHECKPOINT`]-th sample, from which a reader can start
+    /// anywhere ([`Motion::reader_at`]) with the numbers of one that read from the start.
+    checkpoints: Vec<[f64; 2]>,
 }
+
+/// Samples between the checkpoints of [`Motion`].
+const CHECKPOINT: usize = 1 << 10;
 
 impl Motion {
     /// `velocity` (per sample, both joints) and its low-pass of time constant `tau` (or
@@ -44,21 +50,26 @@ impl Motion {
             head: Vec::new(),
             tail_start,
             tail: Vec::new(),
+            checkpoints: Vec::new(),
         };
         let (mut head, mut tail) = (
             Vec::with_capacity(head_len),
             Vec::with_capacity(n - tail_start),
         );
+        let mut checkpoints = Vec::with_capacity(n.div_ceil(CHECKPOINT));
         let mut reader = motion.reader();
         for k in 0..n {
             let a = reader.filtered(&motion, k);
+            if k % CHECKPOINT == 0 {
+                checkpoints.push(a);
+            }
             if k < head_len {
                 head.push(a);
             } else if k >= tail_start {
                 tail.push(a);
             }
         }
-        (motion.head, motion.tail) = (head, tail);
+        (motion.head, motion.tail, motion.checkpoints) = (head, tail, checkpoints);
         motion
     }
 
@@ -77,6 +88,24 @@ impl Motion {
             state: [0.0; 2],
             next: 0,
         }
+    }
+
+    /// A reader whose samples in order start at `k`: the same numbers as a
+    /// [`Motion::reader`] that read every sample before.
+    pub(crate) fn reader_at(&self, k: usize) -> MotionReader {
+        if k == 0 || k < self.head.len() {
+            // The stored head sets the state where it ends.
+            return self.reader();
+        }
+        let c = (k - 1) / CHECKPOINT;
+        let mut reader = MotionReader {
+            state: self.checkpoints[c],
+            next: c * CHECKPOINT + 1,
+        };
+        while reader.next < k {
+            reader.filtered(self, reader.next);
+        }
+        reader
     }
 }
 
@@ -246,5 +275,30 @@ impl Weights<'_> {
             }
         }
         w
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_reader_started_anywhere_reads_what_one_from_the_start_reads() {
+        let n = 10_000;
+        let velocity: Vec<[f64; 2]> = (0..n)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                [(3.0 * t).sin(), (0.5 * t).cos() * (7.0 * t).sin()]
+            })
+            .collect();
+        let motion = Motion::new(velocity, 1e-3, Some(0.01), 40);
+        let mut reader = motion.reader();
+        let all: Vec<[[f64; 2]; 2]> = (0..n).map(|k| reader.at(&motion, k)).collect();
+        for start in [0, 1, 39, 40, 41, 1023, 1024, 1025, 5000, n - 41, n - 1] {
+            let mut r = motion.reader_at(start);
+            for (k, expected) in all.iter().enumerate().skip(start) {
+                assert_eq!(&r.at(&motion, k), expected, "from {start} at {k}");
+            }
+        }
     }
 }
