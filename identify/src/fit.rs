@@ -4,7 +4,7 @@
 //! For given nonlinear friction parameters `ωs, d, c, l`, the torque is linear in the
 //! nine parameters `m1, m2, m4, fc1, fs1, fv1, fc2, fs2, fv2`; they are solved exactly as a
 //! bounded least-squares problem ([`crate::linear`]). A Levenberg–Marquardt search (an
-//! argmin solver, [`crate::lm`]) on the projected residual, from several starts since the
+//! argmin solver, the `lm` module) on the projected residual, from several starts since the
 //! cost has local minima, finds the four nonlinear parameters ([`crate::search`]); its
 //! Jacobian is a forward difference, four extra evaluations of the projected residual
 //! per iteration. The data are prepared by [`crate::dataset`]; the statistics are those
@@ -77,7 +77,7 @@ pub struct FitSettings {
     pub zero_order_hold: bool,
     /// Logs of more samples than this (all logs together) are first searched on evenly
     /// spaced segments of about this many samples, and the search over every sample
-    /// starts where that one ended ([`mod@crate::coarse`]); `None` searches every sample
+    /// starts where that one ended (the `coarse` module); `None` searches every sample
     /// from every start.
     pub coarse_samples: Option<usize>,
 }
@@ -225,10 +225,11 @@ fn fit_searched(
     let outcome = search(data, &evaluations);
     let (nonlinear, swapped_dc) = outcome.end.canonical();
     let solution = data.solve_linear(&nonlinear);
-    let status = match solution.failure {
-        Some(s) => FitStatus::LinearStepFailed(format!("{s:?}")),
-        None if outcome.converged => FitStatus::Converged,
-        None => FitStatus::MaxIterations,
+    let status = match (&outcome.error, &solution.failure) {
+        (Some(e), _) => FitStatus::SearchFailed(e.clone()),
+        (None, Some(s)) => FitStatus::LinearStepFailed(s.to_string()),
+        (None, None) if outcome.converged => FitStatus::Converged,
+        (None, None) => FitStatus::MaxIterations,
     };
     progress("statistics", 0.0);
     let estimate = Estimate {

@@ -10,15 +10,33 @@ use nalgebra::{SMatrix, SVector};
 use crate::params::{linear_constraints, NL};
 use crate::stats::unit_scale;
 
+/// Why the bounded linear least-squares step failed.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum LinearFailure {
+    /// clarabel solved and ended with this status.
+    Status(SolverStatus),
+    /// clarabel refused the problem before solving, with this message.
+    Setup(String),
+}
+
+impl std::fmt::Display for LinearFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LinearFailure::Status(s) => write!(f, "{s:?}"),
+            LinearFailure::Setup(why) => write!(f, "solver setup: {why}"),
+        }
+    }
+}
+
 /// What the bounded linear least-squares step returned.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct LinearSolution {
     /// The linear parameters in their slots.
     pub x: [f64; NL],
     /// Residual sum of squares (N·m²).
     pub rss: f64,
-    /// `None` if solved; otherwise clarabel's status.
-    pub failure: Option<SolverStatus>,
+    /// `None` if solved; otherwise why not.
+    pub failure: Option<LinearFailure>,
 }
 
 impl LinearSolution {
@@ -43,7 +61,7 @@ pub(crate) fn feasible(x: &[f64; NL], tol: f64) -> bool {
 pub(crate) fn bounded_least_squares(
     g: &SMatrix<f64, NL, NL>,
     h: &SVector<f64, NL>,
-) -> ([f64; NL], Option<SolverStatus>) {
+) -> ([f64; NL], Option<LinearFailure>) {
     // Scale to unit diagonal: the columns differ by orders of magnitude.
     let d = SVector::<f64, NL>::from_fn(|k, _| unit_scale(g[(k, k)]));
     let gs = SMatrix::<f64, NL, NL>::from_fn(|r, c| g[(r, c)] * d[r] * d[c]);
@@ -104,9 +122,9 @@ pub(crate) fn bounded_least_squares(
                 x[k] = z[k] * d[k];
             }
             let ok = matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved);
-            (x, (!ok).then_some(status))
+            (x, (!ok).then_some(LinearFailure::Status(status)))
         }
-        Err(_) => ([0.0; NL], Some(SolverStatus::NumericalError)),
+        Err(e) => ([0.0; NL], Some(LinearFailure::Setup(e.to_string()))),
     }
 }
 
@@ -134,5 +152,22 @@ mod tests {
             "{x:?}"
         );
         assert!((x[2] - 3.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_problem_that_cannot_be_solved_says_why() {
+        // A NaN in the normal equations: clarabel runs and reports a numerical error,
+        // never a solution.
+        let mut g = SMatrix::<f64, NL, NL>::identity();
+        g[(0, 0)] = f64::NAN;
+        let (_, failure) = bounded_least_squares(&g, &SVector::from([1.0; NL]));
+        let failure = failure.expect("no solution");
+        assert_eq!(failure, LinearFailure::Status(SolverStatus::NumericalError));
+        assert_eq!(failure.to_string(), "NumericalError");
+        let setup = LinearFailure::Setup("Bad input data: P not square".into());
+        assert_eq!(
+            setup.to_string(),
+            "solver setup: Bad input data: P not square"
+        );
     }
 }

@@ -430,7 +430,7 @@ where
     }
 }
 
-/// Where a run of [`minimise`] ended.
+/// Where a run of [`minimise_with`] or [`minimise_operator`] ended.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Minimum {
     /// The best point found.
@@ -441,31 +441,14 @@ pub struct Minimum {
     pub converged: bool,
     /// Iterations run.
     pub iterations: u64,
+    /// The solver's message where it stopped with an error (then `u` is the start and
+    /// the cost infinite).
+    pub error: Option<String>,
 }
 
-/// Minimise `½ ‖r(u)‖²` from `u0` with [`LevenbergMarquardt`], at most `iterations`
+/// Minimise `½ ‖r(u)‖²` from `u0` with `solver` (a [`LevenbergMarquardt`], e.g. with
+/// [`LevenbergMarquardt::with_standard_error_tolerance`]), at most `iterations`
 /// iterations, the Jacobian's columns on `threads` threads.
-pub fn minimise<P: Residuals>(
-    problem: &P,
-    u0: Vec<f64>,
-    iterations: u64,
-    ftol: f64,
-    xtol: f64,
-    threads: usize,
-    evaluations: &AtomicUsize,
-) -> Minimum {
-    minimise_with(
-        problem,
-        u0,
-        LevenbergMarquardt::new(ftol, xtol),
-        iterations,
-        threads,
-        evaluations,
-    )
-}
-
-/// [`minimise`] with a configured `solver` (e.g.
-/// [`LevenbergMarquardt::with_standard_error_tolerance`]).
 pub fn minimise_with<P: Residuals>(
     problem: &P,
     u0: Vec<f64>,
@@ -509,13 +492,15 @@ where
                 cost,
                 converged,
                 iterations,
+                error: None,
             }
         }
-        Err(_) => Minimum {
+        Err(e) => Minimum {
             u: u0,
             cost: f64::INFINITY,
             converged: false,
             iterations: 0,
+            error: Some(scara_models::one_line(&e.to_string())),
         },
     }
 }
@@ -552,15 +537,8 @@ mod tests {
     #[test]
     fn finds_the_rosenbrock_minimum() {
         let evaluations = AtomicUsize::new(0);
-        let m = minimise(
-            &Rosenbrock,
-            vec![-1.2, 1.0],
-            200,
-            1e-14,
-            1e-10,
-            1,
-            &evaluations,
-        );
+        let solver = LevenbergMarquardt::new(1e-14, 1e-10);
+        let m = minimise_with(&Rosenbrock, vec![-1.2, 1.0], solver, 200, 1, &evaluations);
         assert!(m.converged);
         assert!(
             (m.u[0] - 1.0).abs() < 1e-5 && (m.u[1] - 1.0).abs() < 1e-5,
@@ -576,7 +554,8 @@ mod tests {
         let p = Decay { t, y };
         let evaluations = AtomicUsize::new(0);
         // A start far off, where a full Gauss–Newton step would go to a negative rate.
-        let m = minimise(&p, vec![0.5, 4.0], 100, 1e-15, 1e-12, 2, &evaluations);
+        let solver = LevenbergMarquardt::new(1e-15, 1e-12);
+        let m = minimise_with(&p, vec![0.5, 4.0], solver, 100, 2, &evaluations);
         assert!(m.converged, "{m:?}");
         assert!(
             (m.u[0] - 2.5).abs() < 1e-6 && (m.u[1] - 0.7).abs() < 1e-6,
@@ -598,5 +577,35 @@ mod tests {
             .with_standard_errors(Arc::new(|_: &Columns, _: &[f64]| Some(vec![1e3, 1e3])));
         let m = minimise_with(&p, vec![2.0, 0.8], solver, 100, 1, &evaluations);
         assert!(m.converged && m.iterations == 1, "{m:?}");
+    }
+
+    /// A cost anyone can evaluate, with a Jacobian nobody can.
+    struct NoJacobian;
+    impl Operator for NoJacobian {
+        type Param = Vec<f64>;
+        type Output = f64;
+        fn apply(&self, u: &Self::Param) -> Result<f64, Error> {
+            Ok(u.iter().map(|x| x * x).sum())
+        }
+    }
+    impl Jacobian for NoJacobian {
+        type Param = Vec<f64>;
+        type Jacobian = Linearisation;
+        fn jacobian(&self, _: &Self::Param) -> Result<Linearisation, Error> {
+            Err(Error::msg("no Jacobian\n  here"))
+        }
+    }
+
+    #[test]
+    fn a_solver_error_is_kept_with_its_message_not_dropped() {
+        let m = minimise_operator(
+            NoJacobian,
+            vec![1.0, 2.0],
+            LevenbergMarquardt::new(1e-9, 1e-9),
+            10,
+        );
+        assert!(!m.converged && m.cost.is_infinite(), "{m:?}");
+        assert_eq!(m.u, vec![1.0, 2.0]);
+        assert_eq!(m.error.as_deref(), Some("no Jacobian here"));
     }
 }

@@ -515,10 +515,10 @@ pub fn refine(
     let end = problem.errors(&u).unwrap_or_default();
     let (q1, t1) = channel_rms(&end);
     progress("refine", 1.0);
-    let status = if m.converged {
-        FitStatus::Converged
-    } else {
-        FitStatus::MaxIterations
+    let status = match &m.error {
+        Some(e) => FitStatus::SearchFailed(e.clone()),
+        None if m.converged => FitStatus::Converged,
+        None => FitStatus::MaxIterations,
     };
     Ok(FitReport {
         status: status.clone(),

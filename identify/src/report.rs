@@ -17,6 +17,8 @@ pub enum FitStatus {
     MaxIterations,
     /// The bounded least-squares step failed at the optimum (clarabel's status).
     LinearStepFailed(String),
+    /// The search stopped with an error (the solver's message).
+    SearchFailed(String),
 }
 
 impl FitStatus {
@@ -26,6 +28,18 @@ impl FitStatus {
             FitStatus::Converged => "converged".to_owned(),
             FitStatus::MaxIterations => "max-iterations".to_owned(),
             FitStatus::LinearStepFailed(s) => format!("linear-step-failed ({s})"),
+            FitStatus::SearchFailed(s) => format!("search-failed ({s})"),
+        }
+    }
+
+    /// Why the fit gave no result, where it gave none: the estimate is not one.
+    pub fn failure(&self) -> Option<String> {
+        match self {
+            FitStatus::Converged | FitStatus::MaxIterations => None,
+            FitStatus::LinearStepFailed(s) => {
+                Some(format!("its bounded linear step did not solve ({s})"))
+            }
+            FitStatus::SearchFailed(s) => Some(format!("its search stopped with an error ({s})")),
         }
     }
 }

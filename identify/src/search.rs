@@ -290,6 +290,9 @@ pub struct SearchRun {
     pub cost: f64,
     /// Whether the search met its tolerance.
     pub converged: bool,
+    /// The solver's message where the search stopped with an error (then `end` is the
+    /// start and the cost infinite).
+    pub error: Option<String>,
 }
 
 /// Where the outer search ended.
@@ -300,6 +303,8 @@ pub(crate) struct SearchOutcome {
     pub end: NonlinearParams,
     /// Whether the last search met its tolerance.
     pub converged: bool,
+    /// The error the search that gave `end` stopped with, if it did.
+    pub error: Option<String>,
 }
 
 /// One outer search on fixed data and settings, counting cost evaluations.
@@ -333,6 +338,7 @@ impl Search<'_> {
                     end: decode(&m.u),
                     cost: 2.0 * m.cost,
                     converged: m.converged,
+                    error: m.error,
                 }
             }
         }
@@ -368,13 +374,15 @@ impl Search<'_> {
                         state.get_termination_status(),
                         TerminationStatus::Terminated(TerminationReason::SolverConverged)
                     ),
+                    error: None,
                 }
             }
-            Err(_) => SearchRun {
+            Err(e) => SearchRun {
                 start: *start,
                 end: *start,
                 cost: f64::INFINITY,
                 converged: false,
+                error: Some(scara_models::one_line(&e.to_string())),
             },
         }
     }
@@ -456,10 +464,10 @@ pub(crate) fn multi_start(
             settings.threads,
         );
     }
-    let mut end = if polished.cost <= best.cost {
-        polished.end
+    let (mut end, mut error) = if polished.cost <= best.cost {
+        (polished.end, polished.error.clone())
     } else {
-        best.end
+        (best.end, best.error.clone())
     };
     for round in 0..settings.robust_rounds {
         progress("robust", round as f64 / settings.robust_rounds as f64);
@@ -475,10 +483,12 @@ pub(crate) fn multi_start(
         }
         .run(&end, small, settings.polish_iterations, settings.threads);
         end = polished.end;
+        error = polished.error.clone();
     }
     SearchOutcome {
         runs,
         end,
         converged: polished.converged,
+        error,
     }
 }

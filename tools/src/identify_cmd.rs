@@ -240,8 +240,8 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         data,
         held_out,
     } = result?;
-    if let FitStatus::LinearStepFailed(why) = &report.status {
-        bail!("the fit failed: its bounded linear step did not solve ({why}); nothing written");
+    if let Some(why) = report.status.failure() {
+        bail!("the fit failed: {why}; nothing written");
     }
     let fitted = fitted_params(&report);
     // A file the model would refuse is not a result: say why and write nothing.
