@@ -4,7 +4,7 @@
 //! For given nonlinear friction parameters `ωs, d, c, l`, the torque is linear in the
 //! nine parameters `m1, m2, m4, fc1, fs1, fv1, fc2, fs2, fv2`; they are solved exactly as a
 //! bounded least-squares problem ([`crate::linear`]). A Levenberg–Marquardt search (an
-//! argmin solver, [`crate::lm`]) on the projected residual, from several starts since the
+//! argmin solver, the `lm` module) on the projected residual, from several starts since the
 //! cost has local minima, finds the four nonlinear parameters ([`crate::search`]); its
 //! Jacobian is a forward difference, four extra evaluations of the projected residual
 //! per iteration. The data are prepared by [`crate::dataset`]; the statistics are those
@@ -14,6 +14,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use scara_models::{RobotParams, SignFunction};
 
+use crate::coarse::coarse_fit;
 use crate::dataset::Dataset;
 use crate::error::IdentifyError;
 use crate::log::ExperimentLog;
@@ -21,7 +22,7 @@ use crate::params::{nonlinear_parameters, Estimate};
 use crate::refine::{refine, RefineSettings};
 use crate::regressor::NonlinearParams;
 use crate::report::{FitReport, FitStatus};
-use crate::search::{default_starts, multi_start, OuterSearch};
+use crate::search::{default_starts, multi_start, OuterSearch, SearchOutcome};
 use crate::shooting::{refine_by_shooting, ShootingSettings};
 
 /// Settings of the preprocessing, the search and the statistics.
@@ -80,6 +81,11 @@ pub struct FitSettings {
     /// (the default) stops at the separable fit; at most one of this and
     /// [`FitSettings::refine`].
     pub shooting: Option<ShootingSettings>,
+    /// Logs of more samples than this (all logs together) are first searched on evenly
+    /// spaced segments of about this many samples, and the search over every sample
+    /// starts where that one ended (the `coarse` module); `None` searches every sample
+    /// from every start.
+    pub coarse_samples: Option<usize>,
 }
 
 impl Default for FitSettings {
@@ -103,6 +109,7 @@ impl Default for FitSettings {
             refine: None,
             zero_order_hold: true,
             shooting: None,
+            coarse_samples: Some(1 << 17),
         }
     }
 }
@@ -139,6 +146,12 @@ impl FitSettings {
                     "ωs > 0 and d, c, l ≥ 0 needed",
                 ));
             }
+        }
+        if self.coarse_samples == Some(0) {
+            return Err(IdentifyError::setting(
+                "coarse samples",
+                "must be positive (or none)",
+            ));
         }
         if let Some(t) = self.trim {
             if !(t.is_finite() && t >= 0.0) {
@@ -192,15 +205,44 @@ pub fn fit_with_progress(
     settings: &FitSettings,
     progress: Progress,
 ) -> FitReport {
+    fit_searched(data, settings, progress, |data, evaluations| {
+        multi_start(data, settings, progress, evaluations)
+    })
+}
+
+/// [`fit_with_progress`] from `start` alone, which a search on part of the data found
+/// ([`mod@crate::coarse`]): one search from there to convergence, then the robust rounds.
+pub(crate) fn fit_from(
+    data: &mut Dataset,
+    settings: &FitSettings,
+    progress: Progress,
+    start: &NonlinearParams,
+) -> FitReport {
+    let one = FitSettings {
+        starts: vec![*start],
+        search_iterations: settings.polish_iterations,
+        ..settings.clone()
+    };
+    fit_with_progress(data, &one, progress)
+}
+
+/// The fit of `data` with the outer search `search`, which counts its cost evaluations.
+fn fit_searched(
+    data: &mut Dataset,
+    settings: &FitSettings,
+    progress: Progress,
+    search: impl FnOnce(&mut Dataset, &AtomicUsize) -> SearchOutcome,
+) -> FitReport {
     data.reset_weights();
     let evaluations = AtomicUsize::new(0);
-    let outcome = multi_start(data, settings, progress, &evaluations);
+    let outcome = search(data, &evaluations);
     let (nonlinear, swapped_dc) = outcome.end.canonical();
     let solution = data.solve_linear(&nonlinear);
-    let status = match solution.failure {
-        Some(s) => FitStatus::LinearStepFailed(format!("{s:?}")),
-        None if outcome.converged => FitStatus::Converged,
-        None => FitStatus::MaxIterations,
+    let status = match (&outcome.error, &solution.failure) {
+        (Some(e), _) => FitStatus::SearchFailed(e.clone()),
+        (None, Some(s)) => FitStatus::LinearStepFailed(s.to_string()),
+        (None, None) if outcome.converged => FitStatus::Converged,
+        (None, None) => FitStatus::MaxIterations,
     };
     progress("statistics", 0.0);
     let estimate = Estimate {
@@ -255,7 +297,15 @@ pub fn identify(
         .transpose()?;
     progress("prepare", 1.0);
     let mut data = data;
-    let mut report = fit_with_progress(&mut data, settings, progress);
+    let mut report = match coarse_fit(logs, robot, settings, progress)? {
+        Some(coarse) => {
+            let mut report = fit_from(&mut data, settings, progress, &coarse.estimate.nonlinear);
+            report.runs = coarse.runs;
+            report.evaluations += coarse.evaluations;
+            report
+        }
+        None => fit_with_progress(&mut data, settings, progress),
+    };
     if let Some(r) = &settings.refine {
         report = refine(logs, robot, &report, r, progress)?;
         report.rms = data.residual_rms(&report.estimate);

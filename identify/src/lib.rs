@@ -20,6 +20,7 @@
 //! ```
 #![forbid(unsafe_code)]
 
+mod coarse;
 pub mod dataset;
 pub mod error;
 pub mod evaluation;
@@ -27,12 +28,12 @@ pub mod excite;
 pub mod filter;
 pub mod fit;
 pub mod linear;
-pub mod lm;
+mod lm;
 pub mod log;
 pub mod output;
 pub mod params;
 pub mod refine;
-pub mod regressor;
+mod regressor;
 pub mod report;
 pub mod search;
 pub mod shooting;

@@ -18,6 +18,8 @@ pub enum FitStatus {
     MaxIterations,
     /// The bounded least-squares step failed at the optimum (clarabel's status).
     LinearStepFailed(String),
+    /// The search stopped with an error (the solver's message).
+    SearchFailed(String),
 }
 
 impl FitStatus {
@@ -27,6 +29,18 @@ impl FitStatus {
             FitStatus::Converged => "converged".to_owned(),
             FitStatus::MaxIterations => "max-iterations".to_owned(),
             FitStatus::LinearStepFailed(s) => format!("linear-step-failed ({s})"),
+            FitStatus::SearchFailed(s) => format!("search-failed ({s})"),
+        }
+    }
+
+    /// Why the fit gave no result, where it gave none: the estimate is not one.
+    pub fn failure(&self) -> Option<String> {
+        match self {
+            FitStatus::Converged | FitStatus::MaxIterations => None,
+            FitStatus::LinearStepFailed(s) => {
+                Some(format!("its bounded linear step did not solve ({s})"))
+            }
+            FitStatus::SearchFailed(s) => Some(format!("its search stopped with an error ({s})")),
         }
     }
 }
@@ -99,9 +113,11 @@ pub struct FitReport {
     pub gaussian: GaussianForm,
     /// Residuals fitted (both joints).
     pub residuals: usize,
-    /// Cost evaluations of the outer search.
+    /// Cost evaluations of the outer search (on a long log, those on its segments too:
+    /// [`crate::FitSettings::coarse_samples`]).
     pub evaluations: usize,
-    /// The multi-start runs, in the order of the starts.
+    /// The multi-start runs, in the order of the starts (on a long log, those on its
+    /// segments, whose costs are the segments').
     pub runs: Vec<SearchRun>,
     /// The output-error refinement, if one was run: then the estimate, parameters and
     /// correlations above are the refinement's, and this holds what it started from.
