@@ -7,8 +7,10 @@
 //! writes `DIR/matrix.md` (the tables, also printed) and `DIR/matrix.csv` (one row per
 //! log and parameter). Options: `--robots N` (true robots per class, default 10),
 //! `--classes a,b,...` (default: all; `--list` shows them), `--seed S` (default 1),
-//! `--threads N` (logs fitted at once, default 2), `--no-refine`, `--offset` (fit a torque
-//! offset per joint, `FitSettings::offset`).
+//! `--threads N` (logs fitted at once, default 2), `--no-refine` (leave out the closed-loop
+//! refinement), `--no-shooting` (leave out multiple shooting), `--window S` (the shooting
+//! windows' length, s; default 0.25), `--offset` (fit a torque offset per joint,
+//! `FitSettings::offset`).
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -41,6 +43,13 @@ fn main() -> Result<(), IdentifyError> {
             "--out" => out = Some(parse("--out", args.next())?),
             "--no-refine" => settings.refine = false,
             "--offset" => settings.fit.offset = true,
+            "--no-shooting" => settings.shooting = None,
+            "--window" => {
+                let w: f64 = parse("--window", args.next())?;
+                if let Some(s) = settings.shooting.as_mut() {
+                    s.window = w;
+                }
+            }
             "--classes" => {
                 let list: String = parse("--classes", args.next())?;
                 let all = standard_classes();

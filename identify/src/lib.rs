@@ -21,6 +21,7 @@
 #![forbid(unsafe_code)]
 
 pub mod checks;
+mod coarse;
 pub mod dataset;
 pub mod error;
 pub mod evaluation;
@@ -28,15 +29,16 @@ pub mod excite;
 pub mod filter;
 pub mod fit;
 pub mod linear;
-pub mod lm;
+mod lm;
 pub mod log;
 pub mod offset;
 pub mod output;
 pub mod params;
 pub mod refine;
-pub mod regressor;
+mod regressor;
 pub mod report;
 pub mod search;
+pub mod shooting;
 pub mod stats;
 mod sweep;
 pub mod synth;
@@ -54,4 +56,5 @@ pub use refine::{refine, RefineSettings, Refinement};
 pub use regressor::NonlinearParams;
 pub use report::{FitReport, FitStatus, ParameterEstimate};
 pub use search::{default_starts, OuterSearch, SearchRun};
+pub use shooting::{refine_by_shooting, ShootingRefinement, ShootingSettings};
 pub use synth::{demo_truth, standard_excitation, synthesize, SynthSettings};

@@ -9,6 +9,7 @@ use crate::offset::TorqueOffset;
 use crate::params::{Estimate, Parameter, ParameterSpec};
 use crate::refine::Refinement;
 use crate::search::SearchRun;
+use crate::shooting::ShootingRefinement;
 
 /// How the fit ended. Not converging is a status of the result, not an error.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,6 +20,8 @@ pub enum FitStatus {
     MaxIterations,
     /// The bounded least-squares step failed at the optimum (clarabel's status).
     LinearStepFailed(String),
+    /// The search stopped with an error (the solver's message).
+    SearchFailed(String),
 }
 
 impl FitStatus {
@@ -28,6 +31,18 @@ impl FitStatus {
             FitStatus::Converged => "converged".to_owned(),
             FitStatus::MaxIterations => "max-iterations".to_owned(),
             FitStatus::LinearStepFailed(s) => format!("linear-step-failed ({s})"),
+            FitStatus::SearchFailed(s) => format!("search-failed ({s})"),
+        }
+    }
+
+    /// Why the fit gave no result, where it gave none: the estimate is not one.
+    pub fn failure(&self) -> Option<String> {
+        match self {
+            FitStatus::Converged | FitStatus::MaxIterations => None,
+            FitStatus::LinearStepFailed(s) => {
+                Some(format!("its bounded linear step did not solve ({s})"))
+            }
+            FitStatus::SearchFailed(s) => Some(format!("its search stopped with an error ({s})")),
         }
     }
 }
@@ -141,9 +156,11 @@ pub struct FitReport {
     pub gaussian: GaussianForm,
     /// Residuals fitted (both joints).
     pub residuals: usize,
-    /// Cost evaluations of the outer search.
+    /// Cost evaluations of the outer search (on a long log, those on its segments too:
+    /// [`crate::FitSettings::coarse_samples`]).
     pub evaluations: usize,
-    /// The multi-start runs, in the order of the starts.
+    /// The multi-start runs, in the order of the starts (on a long log, those on its
+    /// segments, whose costs are the segments').
     pub runs: Vec<SearchRun>,
     /// The output-error refinement, if one was run: then the estimate, parameters and
     /// correlations above are the refinement's, and this holds what it started from.
@@ -155,6 +172,9 @@ pub struct FitReport {
     /// The torque offset per joint, where one was fitted ([`crate::offset`]): the rest of
     /// the report is of the logs with it taken off.
     pub offset: Option<TorqueOffset>,
+    /// The multiple-shooting refinement, if one was run: then the estimate, parameters
+    /// and correlations above are its, and this holds what it started from and did.
+    pub shooting: Option<ShootingRefinement>,
 }
 
 impl FitReport {

@@ -168,28 +168,30 @@ impl<'a> ProjectedProblem<'a> {
     }
 
     /// Linear solutions at `points`: with a table of their friction columns where one is
-    /// asked for, otherwise split over two threads where there are two.
+    /// asked for, in one sweep of parallel chunks where the data sweep so, otherwise
+    /// split over two threads where there are two.
     fn solve_all(
         &self,
         points: &[NonlinearParams; 1 + NN],
         table: Option<&mut Vec<[f64; 4 * (1 + NN)]>>,
     ) -> Vec<Option<Solved>> {
-        let solved: Vec<LinearSolution> = if table.is_some() || self.threads < 2 {
-            self.data
-                .solve_linear_at::<{ 1 + NN }, { 4 * (1 + NN) }>(points, table)
-                .to_vec()
-        } else {
-            let halves = lm::spread(2, 2, |half| {
-                if half == 0 {
-                    let first = [points[0], points[1], points[2]];
-                    self.data.solve_linear_at::<3, 12>(&first, None).to_vec()
-                } else {
-                    let second = [points[3], points[4]];
-                    self.data.solve_linear_at::<2, 8>(&second, None).to_vec()
-                }
-            });
-            halves.concat()
-        };
+        let solved: Vec<LinearSolution> =
+            if table.is_some() || self.threads < 2 || self.data.chunked() {
+                self.data
+                    .solve_linear_at::<{ 1 + NN }, { 4 * (1 + NN) }>(points, table)
+                    .to_vec()
+            } else {
+                let halves = lm::spread(2, 2, |half| {
+                    if half == 0 {
+                        let first = [points[0], points[1], points[2]];
+                        self.data.solve_linear_at::<3, 12>(&first, None).to_vec()
+                    } else {
+                        let second = [points[3], points[4]];
+                        self.data.solve_linear_at::<2, 8>(&second, None).to_vec()
+                    }
+                });
+                halves.concat()
+            };
         points
             .iter()
             .zip(solved)
@@ -302,6 +304,9 @@ pub struct SearchRun {
     pub cost: f64,
     /// Whether the search met its tolerance.
     pub converged: bool,
+    /// The solver's message where the search stopped with an error (then `end` is the
+    /// start and the cost infinite).
+    pub error: Option<String>,
 }
 
 /// Where the outer search ended.
@@ -312,6 +317,8 @@ pub(crate) struct SearchOutcome {
     pub end: NonlinearParams,
     /// Whether the last search met its tolerance.
     pub converged: bool,
+    /// The error the search that gave `end` stopped with, if it did.
+    pub error: Option<String>,
 }
 
 /// One outer search on fixed data and settings, counting cost evaluations.
@@ -345,6 +352,7 @@ impl Search<'_> {
                     end: decode(&m.u),
                     cost: 2.0 * m.cost,
                     converged: m.converged,
+                    error: m.error,
                 }
             }
         }
@@ -380,13 +388,15 @@ impl Search<'_> {
                         state.get_termination_status(),
                         TerminationStatus::Terminated(TerminationReason::SolverConverged)
                     ),
+                    error: None,
                 }
             }
-            Err(_) => SearchRun {
+            Err(e) => SearchRun {
                 start: *start,
                 end: *start,
                 cost: f64::INFINITY,
                 converged: false,
+                error: Some(scara_models::one_line(&e.to_string())),
             },
         }
     }
@@ -468,10 +478,10 @@ pub(crate) fn multi_start(
             settings.threads,
         );
     }
-    let mut end = if polished.cost <= best.cost {
-        polished.end
+    let (mut end, mut error) = if polished.cost <= best.cost {
+        (polished.end, polished.error.clone())
     } else {
-        best.end
+        (best.end, best.error.clone())
     };
     for round in 0..settings.robust_rounds {
         progress("robust", round as f64 / settings.robust_rounds as f64);
@@ -487,10 +497,12 @@ pub(crate) fn multi_start(
         }
         .run(&end, small, settings.polish_iterations, settings.threads);
         end = polished.end;
+        error = polished.error.clone();
     }
     SearchOutcome {
         runs,
         end,
         converged: polished.converged,
+        error,
     }
 }

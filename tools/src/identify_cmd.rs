@@ -11,7 +11,8 @@ use nalgebra::Vector2;
 use scara_identify::{
     demo_truth, design, fitted_params, fitted_toml, identify, standard_excitation, synthesize,
     ColumnMap, CurrentScaling, ExciteSettings, ExperimentLog, FitReport, FitSettings, FitStatus,
-    Identification, LogOptions, RefineSettings, SynthSettings, TorqueComparison, PARAM_NAMES,
+    Identification, LogOptions, RefineSettings, ShootingSettings, SynthSettings, TorqueComparison,
+    PARAM_NAMES,
 };
 use scara_models::{ControlLaw, GaussianForm, Pid, RobotParams};
 
@@ -67,10 +68,16 @@ pub struct IdentifyArgs {
     /// to the torques with the offset taken off.
     #[arg(long)]
     pub offset: bool,
-    /// Refine by output error: simulate the closed loop from the logged reference (columns
-    /// qd1, qd2) with the controller of the experiment, and fit positions and torques.
+    /// Refine by output error: with the logged reference (columns qd1, qd2), simulate the
+    /// closed loop with the controller of the experiment and fit positions and torques;
+    /// without it, multiple shooting (the plant driven by the logged torques over short
+    /// windows, fitted to the angles). See --refine-method.
     #[arg(long)]
     pub refine: bool,
+    /// With --refine: `auto` (closed loop where every log has qd1, qd2, else shooting),
+    /// `closed-loop` or `shooting`.
+    #[arg(long, value_enum, default_value_t = RefineMethod::Auto, requires = "refine")]
+    pub refine_method: RefineMethod,
     /// With --refine: the experiment's PID proportional gains (default: the paper's 120,95).
     #[arg(
         long,
@@ -98,6 +105,17 @@ pub struct IdentifyArgs {
         requires = "refine"
     )]
     pub kd: Option<Vec<f64>>,
+}
+
+/// Which output-error refinement `--refine` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RefineMethod {
+    /// Closed loop where every log has the reference columns, otherwise shooting.
+    Auto,
+    /// Simulate the closed loop from the logged reference with the given PID gains.
+    ClosedLoop,
+    /// Multiple shooting from the logged torques; needs no controller or reference.
+    Shooting,
 }
 
 /// Write closed-loop experiment logs of a robot with known true parameters.
@@ -208,7 +226,13 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         .as_ref()
         .map(|p| ExperimentLog::read(p, &options))
         .transpose()?;
-    let refine = if args.refine {
+    let closed_loop = args.refine
+        && match args.refine_method {
+            RefineMethod::ClosedLoop => true,
+            RefineMethod::Shooting => false,
+            RefineMethod::Auto => logs.iter().all(|l| l.reference.is_some()),
+        };
+    let refine = if closed_loop {
         let mut pid = Pid::default();
         for (gains, arg, name) in [
             (&mut pid.kp, &args.kp, "kp"),
@@ -232,6 +256,7 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         torque_cutoff: args.torque_cutoff,
         refine,
         offset: args.offset,
+        shooting: (args.refine && !closed_loop).then(ShootingSettings::default),
         ..FitSettings::default()
     };
     let bar = spinner("prepare");
@@ -246,8 +271,8 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         data,
         held_out,
     } = result?;
-    if let FitStatus::LinearStepFailed(why) = &report.status {
-        bail!("the fit failed: its bounded linear step did not solve ({why}); nothing written");
+    if let Some(why) = report.status.failure() {
+        bail!("the fit failed: {why}; nothing written");
     }
     let fitted = fitted_params(&report);
     // A file the model would refuse is not a result: say why and write nothing.
@@ -510,6 +535,32 @@ fn report_markdown(
         }
     );
     match &report.refinement {
+        None if report.shooting.is_some() => {
+            let r = report.shooting.as_ref().expect("checked");
+            let _ = writeln!(
+                s,
+                "- Refined by multiple shooting ({}, {} rounds, {} iterations, {} windows of {} s, \
+                 {} down-weighted, {} left out). Assumed: {}. Angle RMS, start → end: \
+                 {:.2e} / {:.2e} → {:.2e} / {:.2e} rad. Standard errors: a cluster-robust \
+                 (jackknife) sandwich over the windows.",
+                r.status.name(),
+                r.rounds,
+                r.iterations,
+                r.windows,
+                r.window,
+                r.down_weighted,
+                r.dropped,
+                r.assumptions,
+                r.rms_angle.0[0],
+                r.rms_angle.0[1],
+                r.rms_angle.1[0],
+                r.rms_angle.1[1]
+            );
+            s += "\n| parameter | separable fit |\n|---|---|\n";
+            for (n, v) in PARAM_NAMES.iter().zip(r.separable.values()) {
+                let _ = writeln!(s, "| {n} | {v:.5} |");
+            }
+        }
         None => {
             s += "- Standard errors come from the Jacobian at the optimum with a batch-means sandwich \
                   covariance (residuals are correlated after filtering). They cover noise, not the \
