@@ -41,8 +41,8 @@ pub struct TorqueOffset {
     pub std_error: [f64; 2],
     /// Fits the alternation took.
     pub rounds: usize,
-    /// Whether the residual's mean fell below [`STOP_SHARE`] of its standard error within
-    /// [`MAX_ROUNDS`] fits.
+    /// Whether the residual's mean fell below 1 % of its standard error within
+    /// 12 fits.
     pub converged: bool,
 }
 

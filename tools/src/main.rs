@@ -12,6 +12,7 @@ macro_rules! say {
 mod demo;
 mod fmu_cmd;
 mod identify_cmd;
+mod identify_report;
 mod markdown;
 mod output;
 mod plot;

@@ -31,14 +31,14 @@
 //!   and the arm did not) are down-weighted by their RMS: Huber's weight in the first
 //!   round, Hampel's redescending one after, recomputed each round. No window may decide
 //!   more than a quarter of a parameter combination alone: each window's leverage in the
-//!   Gauss–Newton matrix is capped ([`leverage_caps`], bounded-influence weights), from
+//!   Gauss–Newton matrix is capped (bounded-influence weights), from
 //!   each round's Jacobian and again at the end point's, where the covariance is formed.
 //!   (An earlier draft also weighted each window by its simulated response to torque
 //!   noise of the level the log's second differences show; on the baseline class those
 //!   responses came out about ten times the windows' actual residuals at the truth,
 //!   because the controller's own torque changes inflate that noise estimate, and the
 //!   weights threw away most windows' information. It was removed.)
-//! - **Search.** Levenberg–Marquardt ([`crate::lm`]) on the 13 parameters (`ln ωs` for
+//! - **Search.** Levenberg–Marquardt (the `lm` module) on the 13 parameters (`ln ωs` for
 //!   `ωs`), from the separable estimate, forward-difference Jacobian, windows simulated in
 //!   parallel (rayon).
 //! - **Uncertainty.** Windows are natural clusters: the torque noise a window integrates
