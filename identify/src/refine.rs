@@ -44,7 +44,7 @@ use crate::filter::LowPass;
 use crate::fit::Progress;
 use crate::lm::{self, Residuals};
 use crate::log::ExperimentLog;
-use crate::params::{Estimate, Parameter, NP, PARAMETERS};
+use crate::params::{Estimate, NP, PARAMETERS};
 use crate::report::{FitReport, FitStatus, ParameterEstimate};
 use crate::stats;
 
@@ -502,18 +502,7 @@ pub fn refine(
     let jac = op.columns(&u);
     let residual = problem.residuals(&u).unwrap_or_default();
     let cov = covariance(&jac, &residual);
-    let values = estimate.values();
-    let se_u = stats::standard_errors(cov.as_ref(), NP);
-    let parameters: Vec<ParameterEstimate> = Parameter::ALL
-        .iter()
-        .map(|&p| {
-            // A parameter searched through a transform (ln ωs) has its standard error
-            // carried back to its own unit.
-            let k = p.index();
-            let se = p.spec().transform.std_error(values[k], se_u[k]);
-            ParameterEstimate::new(p, values[k], se, false)
-        })
-        .collect();
+    let parameters = ParameterEstimate::from_search_covariance(&estimate, cov.as_ref());
     let correlation = stats::correlation_matrix(cov.as_ref(), NP);
     let end = problem.errors(&u).unwrap_or_default();
     let (q1, t1) = channel_rms(&end);

@@ -6,7 +6,7 @@ use scara_models::GaussianForm;
 
 use crate::checks::Checks;
 use crate::offset::TorqueOffset;
-use crate::params::{Estimate, Parameter, ParameterSpec};
+use crate::params::{Estimate, Parameter, ParameterSpec, NP};
 use crate::refine::Refinement;
 use crate::search::SearchRun;
 use crate::shooting::ShootingRefinement;
@@ -81,6 +81,25 @@ pub struct ParameterEstimate {
 }
 
 impl ParameterEstimate {
+    /// Every parameter of `estimate`, its standard error from `cov`, the covariance of the
+    /// search variable (`ln ωs` for `ωs`: a parameter searched through a transform has its
+    /// standard error carried back to its own unit); none at a bound.
+    pub(crate) fn from_search_covariance(
+        estimate: &Estimate,
+        cov: Option<&DMatrix<f64>>,
+    ) -> Vec<Self> {
+        let values = estimate.values();
+        let se_u = crate::stats::standard_errors(cov, NP);
+        Parameter::ALL
+            .iter()
+            .map(|&p| {
+                let k = p.index();
+                let se = p.spec().transform.std_error(values[k], se_u[k]);
+                Self::new(p, values[k], se, false)
+            })
+            .collect()
+    }
+
     /// The estimate `value ± 1.96 std_error` of `parameter`.
     pub fn new(parameter: Parameter, value: f64, std_error: f64, at_bound: bool) -> Self {
         let spec = parameter.spec();

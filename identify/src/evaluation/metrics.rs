@@ -28,6 +28,7 @@
 
 use std::collections::BTreeMap;
 
+use crate::checks::noise::torque_chain_gain;
 use crate::checks::FlagKind;
 use crate::error::IdentifyError;
 use crate::filter::LowPass;
@@ -264,18 +265,7 @@ pub fn covers(p: &ParameterEstimate, truth: f64) -> bool {
 /// parallel filter): `σ √(Σ h_k²)`, `h` the impulse response of that linear chain.
 pub fn noise_floor(sigma: f64, rate: f64, settings: &FitSettings) -> Result<f64, IdentifyError> {
     let filter = LowPass::butterworth(settings.filter_order, settings.torque_cutoff, rate)?;
-    // Long enough that the response has died out well inside: 20 edge lengths.
-    let n = 20 * filter.edge_samples() + 1;
-    let mid = n / 2;
-    let mut x = vec![0.0; n];
-    if settings.zero_order_hold {
-        x[mid] = 0.5;
-        x[mid + 1] = 0.5;
-    } else {
-        x[mid] = 1.0;
-    }
-    let h = filter.filtfilt(&x);
-    Ok(sigma * h.iter().map(|v| v * v).sum::<f64>().sqrt())
+    Ok(sigma * torque_chain_gain(&filter, settings))
 }
 
 /// Summarise the logs of one class and method: see the module documentation.

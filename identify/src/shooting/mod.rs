@@ -387,16 +387,7 @@ pub fn refine_by_shooting(
         }
         c
     });
-    let values = estimate.values();
-    let se_u = stats::standard_errors(cov.as_ref(), NP);
-    let parameters: Vec<ParameterEstimate> = Parameter::ALL
-        .iter()
-        .map(|&p| {
-            let k = p.index();
-            let se = p.spec().transform.std_error(values[k], se_u[k]);
-            ParameterEstimate::new(p, values[k], se, false)
-        })
-        .collect();
+    let parameters = ParameterEstimate::from_search_covariance(&estimate, cov.as_ref());
     let correlation = stats::correlation_matrix(cov.as_ref(), NP);
     progress("refine", 1.0);
     let status = if converged {
