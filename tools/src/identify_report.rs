@@ -5,7 +5,9 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use scara_identify::{FitReport, FitStatus, PARAM_NAMES};
+use scara_identify::{Estimate, FitReport, FitStatus, ParameterEstimate, PARAM_NAMES};
+
+use crate::markdown::Table;
 
 pub(crate) fn summary(report: &FitReport) -> String {
     let mut s = format!(
@@ -122,37 +124,25 @@ pub(crate) fn report_markdown(
         report.evaluations,
         report.condition_number
     );
-    s += "| parameter | value | std. error | 95 % interval | unit | note |\n|---|---|---|---|---|---|\n";
+    let mut table = Table::new([
+        "parameter",
+        "value",
+        "std. error",
+        "95 % interval",
+        "unit",
+        "note",
+    ]);
     for p in &report.parameters {
-        let mut note = Vec::new();
-        if let Some(n) = p.spec().note {
-            note.push(n);
-        }
-        if p.at_bound {
-            note.push("at a bound; interval ignores it");
-        }
-        if p.relative_error() > 0.1 {
-            note.push("poorly determined (> 10 %)");
-        }
-        let flagged = p
-            .reason
-            .as_ref()
-            .map(|r| format!("**not determined**: {r}"));
-        if let Some(r) = &flagged {
-            note.push(r);
-        }
-        let _ = writeln!(
-            s,
-            "| {} | {:.5} | {:.5} | [{:.5}, {:.5}] | {} | {} |",
-            p.name,
-            p.value,
-            p.std_error,
-            p.ci95.0,
-            p.ci95.1,
-            p.unit,
-            note.join("; ")
-        );
+        table.row([
+            p.name.to_string(),
+            format!("{:.5}", p.value),
+            format!("{:.5}", p.std_error),
+            format!("[{:.5}, {:.5}]", p.ci95.0, p.ci95.1),
+            p.unit.to_string(),
+            notes(p).join("; "),
+        ]);
     }
+    s += &table.render();
     let _ = writeln!(
         s,
         "\nRMS of the filtered torque residual: joint 1 {:.5} N·m, joint 2 {:.5} N·m.",
@@ -222,10 +212,8 @@ pub(crate) fn report_markdown(
                 r.rms_angle.1[0],
                 r.rms_angle.1[1]
             );
-            s += "\n| parameter | separable fit |\n|---|---|\n";
-            for (n, v) in PARAM_NAMES.iter().zip(r.separable.values()) {
-                let _ = writeln!(s, "| {n} | {v:.5} |");
-            }
+            s += "\n";
+            s += &separable_table(&r.separable);
         }
         None => {
             s += "- Standard errors come from the Jacobian at the optimum with a batch-means sandwich \
@@ -266,26 +254,17 @@ pub(crate) fn report_markdown(
                       still larger than 0.2 standard errors. The values are usable; rerun from \
                       them for a converged fit.\n";
             }
-            s += "\n| parameter | separable fit |\n|---|---|\n";
-            for (n, v) in PARAM_NAMES.iter().zip(r.separable.values()) {
-                let _ = writeln!(s, "| {n} | {v:.5} |");
-            }
+            s += "\n";
+            s += &separable_table(&r.separable);
         }
     }
-    s += "\n## Correlation matrix\n\n|   |";
-    for n in PARAM_NAMES {
-        let _ = write!(s, " {n} |");
-    }
-    s += "\n|---|";
-    s += &"---|".repeat(PARAM_NAMES.len());
-    s += "\n";
+    s += "\n## Correlation matrix\n\n";
+    let mut table = Table::new(std::iter::once("").chain(PARAM_NAMES));
     for (r, n) in PARAM_NAMES.iter().enumerate() {
-        let _ = write!(s, "| {n} |");
-        for c in 0..PARAM_NAMES.len() {
-            let _ = write!(s, " {:.2} |", report.correlation[(r, c)]);
-        }
-        s += "\n";
+        let cells = (0..PARAM_NAMES.len()).map(|c| format!("{:.2}", report.correlation[(r, c)]));
+        table.row(std::iter::once(n.to_string()).chain(cells));
     }
+    s += &table.render();
     s += "\n## Plots\n\n";
     for k in 1..=plots {
         let _ = writeln!(s, "![fit {k}](fit-{k}.png)\n");
@@ -414,4 +393,51 @@ fn checks_markdown(report: &FitReport) -> String {
               the fit's error there is known).\n";
     }
     s
+}
+
+/// What the report notes of one parameter: the table's note, a bound, a poor determination
+/// (relative standard error above 10 %) and the checks' flag with its reason.
+fn notes(p: &ParameterEstimate) -> Vec<String> {
+    let mut note: Vec<String> = p.spec().note.map(str::to_owned).into_iter().collect();
+    if p.at_bound {
+        note.push("at a bound; interval ignores it".into());
+    }
+    if p.relative_error() > 0.1 {
+        note.push("poorly determined (> 10 %)".into());
+    }
+    if let Some(r) = &p.reason {
+        note.push(format!("**not determined**: {r}"));
+    }
+    note
+}
+
+/// The separable estimate a refinement started from, as a table.
+fn separable_table(e: &Estimate) -> String {
+    let mut table = Table::new(["parameter", "separable fit"]);
+    for (n, v) in PARAM_NAMES.iter().zip(e.values()) {
+        table.row([n.to_string(), format!("{v:.5}")]);
+    }
+    table.render()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use scara_identify::Parameter;
+
+    #[test]
+    fn a_parameter_is_noted_for_its_bound_its_spread_and_its_flag() {
+        let mut p = ParameterEstimate::new(Parameter::ALL[1], 0.5, 0.01, false);
+        assert!(notes(&p)
+            .iter()
+            .all(|n| !n.contains("poorly") && !n.contains("bound")));
+        p = ParameterEstimate::new(Parameter::ALL[1], 0.5, 0.2, true);
+        let n = notes(&p);
+        assert!(n.iter().any(|n| n.contains("at a bound")), "{n:?}");
+        assert!(n.iter().any(|n| n.contains("poorly determined")), "{n:?}");
+        p.reason = Some("too little excitation".into());
+        assert!(notes(&p)
+            .iter()
+            .any(|n| n == "**not determined**: too little excitation"));
+    }
 }
