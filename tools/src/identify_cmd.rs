@@ -77,6 +77,12 @@ pub struct IdentifyArgs {
     /// `closed-loop` or `shooting`.
     #[arg(long, value_enum, default_value_t = RefineMethod::Auto, requires = "refine")]
     pub refine_method: RefineMethod,
+    /// With --refine by multiple shooting: the drive's control period (s), where it is
+    /// shorter than the log's sample period (a 1 kHz drive logged at 500 Hz): the torque
+    /// updates between logged samples are then interpolated linearly. Without it each
+    /// logged torque is held over its sample period.
+    #[arg(long, value_name = "SECONDS", requires = "refine")]
+    pub drive_period: Option<f64>,
     /// With --refine: the experiment's PID proportional gains (default: the paper's 120,95).
     #[arg(
         long,
@@ -255,7 +261,10 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         torque_cutoff: args.torque_cutoff,
         refine,
         offset: args.offset,
-        shooting: (args.refine && !closed_loop).then(ShootingSettings::default),
+        shooting: (args.refine && !closed_loop).then(|| ShootingSettings {
+            control_period: args.drive_period,
+            ..ShootingSettings::default()
+        }),
         ..FitSettings::default()
     };
     let bar = spinner("prepare");

@@ -174,6 +174,23 @@ mod tests {
             Ok(RefineMethod::ClosedLoop)
         );
         assert!(parse(&["--refine-method", "both"]).is_err());
+        let period = |extra: &[&str]| -> Result<Option<f64>, clap::error::ErrorKind> {
+            let mut argv = vec!["scara", "identify", "log.csv", "--out", "f.toml"];
+            argv.extend_from_slice(extra);
+            match Cli::try_parse_from(argv).map(|c| c.command) {
+                Ok(Command::Identify(a)) => Ok(a.drive_period),
+                Ok(other) => panic!("{other:?}"),
+                Err(e) => Err(e.kind()),
+            }
+        };
+        assert_eq!(
+            period(&["--refine", "--drive-period", "1e-3"]),
+            Ok(Some(1e-3))
+        );
+        assert_eq!(
+            period(&["--drive-period", "1e-3"]),
+            Err(clap::error::ErrorKind::MissingRequiredArgument)
+        );
         // The method means nothing without --refine.
         let alone = Cli::try_parse_from([
             "scara",

@@ -12,6 +12,10 @@ use crate::filter::{derivative, LowPass};
 use crate::log::ExperimentLog;
 use crate::params::Estimate;
 
+/// Shortest drive control period, in steps of the simulation: each drive update is at
+/// least one step, so this bounds the simulation's work at four times that of holding
+/// each logged torque over its sample period.
+const MIN_PERIOD_IN_STEPS: f64 = 0.25;
 /// A log ready for simulation: its angles, the torque it was driven with, and the state
 /// estimated at each sample.
 pub(super) struct ShotLog {
@@ -40,6 +44,17 @@ impl ShotLog {
         let holds = match settings.control_period {
             Some(tc) if dt / tc >= 1.5 => {
                 let m = (dt / tc).round();
+                if tc < MIN_PERIOD_IN_STEPS * settings.max_step {
+                    return Err(IdentifyError::setting(
+                        "control period",
+                        format!(
+                            "{tc} s is shorter than {MIN_PERIOD_IN_STEPS} of the simulation's \
+                             step {} s: leave it out for a drive that fast (each logged torque \
+                             is then held over its sample period)",
+                            settings.max_step
+                        ),
+                    ));
+                }
                 if ((dt / tc) - m).abs() > 1e-6 * m {
                     return Err(IdentifyError::setting(
                         "control period",
@@ -198,4 +213,44 @@ pub(super) fn cut_windows(
         }
     }
     windows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_drive_period_is_refused_where_it_does_not_divide_the_samples_or_is_too_short() {
+        let n = 2000;
+        let log = ExperimentLog {
+            file: "log.csv".into(),
+            time: (0..n).map(|k| k as f64 * 1e-3).collect(),
+            q: [
+                (0..n).map(|k| (k as f64 * 1e-3).sin()).collect(),
+                (0..n).map(|k| (k as f64 * 2e-3).cos()).collect(),
+            ],
+            dq: None,
+            tau: [vec![0.1; n], vec![-0.1; n]],
+            reference: None,
+            reversals: [1, 1],
+        };
+        let with = |tc: Option<f64>| ShootingSettings {
+            control_period: tc,
+            ..ShootingSettings::default()
+        };
+        assert!(ShotLog::new(&log, &with(None), 25.0, 4).is_ok());
+        // A 2 kHz drive logged at 1 kHz: two updates per sample.
+        assert_eq!(
+            ShotLog::new(&log, &with(Some(5e-4)), 25.0, 4)
+                .unwrap()
+                .holds,
+            2
+        );
+        for (tc, why) in [(3e-4, "does not divide"), (1e-6, "shorter than")] {
+            let e = ShotLog::new(&log, &with(Some(tc)), 25.0, 4)
+                .err()
+                .expect("refused");
+            assert!(e.to_string().contains(why), "{tc}: {e}");
+        }
+    }
 }
