@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use super::classes::{ClassSpec, TrajectorySpec};
-use super::metrics::{covers, flag_of, relative_error, TargetVerdict, TARGETS};
+use super::metrics::{covers, flag_of, relative_error, ParameterSummary, TargetVerdict, TARGETS};
 use super::run::{ClassRun, MatrixResult};
 use crate::params::PARAM_NAMES;
 
@@ -116,32 +116,24 @@ fn class_table(out: &mut String, runs: &[&ClassRun]) {
 }
 
 fn accuracy_table(out: &mut String, runs: &[&ClassRun]) {
-    let _ = writeln!(out, "| class | method | {} |", PARAM_NAMES.join(" | "));
-    let _ = writeln!(out, "|---|---|{}", "---|".repeat(PARAM_NAMES.len()));
-    for run in runs {
-        let cells: Vec<String> = run
-            .summary
-            .parameters
-            .iter()
-            .map(|p| {
-                if p.logs == 0 {
-                    "—".to_owned()
-                } else {
-                    format!("{} / {}", percent(p.median), percent(p.p90))
-                }
-            })
-            .collect();
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} |",
-            run.class.name,
-            run.method.name(),
-            cells.join(" | ")
-        );
-    }
+    parameter_table(out, runs, |p| {
+        (p.logs > 0).then(|| format!("{} / {}", percent(p.median), percent(p.p90)))
+    });
 }
 
 fn coverage_table(out: &mut String, runs: &[&ClassRun]) {
+    parameter_table(out, runs, |p| {
+        (p.unflagged > 0).then(|| format!("{}/{}", p.covered, p.unflagged))
+    });
+}
+
+/// A row per class and method, a column per parameter: `cell` of each parameter's
+/// summary, "—" where it has none.
+fn parameter_table(
+    out: &mut String,
+    runs: &[&ClassRun],
+    cell: impl Fn(&ParameterSummary) -> Option<String>,
+) {
     let _ = writeln!(out, "| class | method | {} |", PARAM_NAMES.join(" | "));
     let _ = writeln!(out, "|---|---|{}", "---|".repeat(PARAM_NAMES.len()));
     for run in runs {
@@ -149,13 +141,7 @@ fn coverage_table(out: &mut String, runs: &[&ClassRun]) {
             .summary
             .parameters
             .iter()
-            .map(|p| {
-                if p.unflagged == 0 {
-                    "—".to_owned()
-                } else {
-                    format!("{}/{}", p.covered, p.unflagged)
-                }
-            })
+            .map(|p| cell(p).unwrap_or_else(|| "—".to_owned()))
             .collect();
         let _ = writeln!(
             out,

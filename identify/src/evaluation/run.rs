@@ -207,6 +207,19 @@ fn fit_outcome(
         refine_iterations: None,
         model_error: model_error_kinds(&report),
     };
+    // A refinement's outcome: it runs outside `identify` here, so its report has no
+    // checks.
+    let refined_outcome =
+        |r: crate::report::FitReport, refine_iterations: Option<u64>, seconds: f64| FitOutcome {
+            model_error: model_error_kinds(&r),
+            status: r.status.name(),
+            refine_iterations,
+            seconds,
+            rms: data.residual_rms(&r.estimate),
+            parameters: r.parameters,
+            rms_at_truth,
+            floor,
+        };
     let refined = refine_too.then(|| {
         let refine_settings = RefineSettings {
             controller: experiment.class.controller.law(),
@@ -216,16 +229,9 @@ fn fit_outcome(
         let result = refine(logs, &robot, &report, &refine_settings, &|_, _| {});
         let seconds = separable_seconds + start.elapsed().as_secs_f64();
         result
-            .map(|r| FitOutcome {
-                // The refinement runs outside `identify` here: its report has no checks.
-                model_error: model_error_kinds(&r),
-                status: r.status.name(),
-                refine_iterations: r.refinement.as_ref().map(|x| x.iterations),
-                seconds,
-                rms: data.residual_rms(&r.estimate),
-                parameters: r.parameters,
-                rms_at_truth,
-                floor,
+            .map(|r| {
+                let iterations = r.refinement.as_ref().map(|x| x.iterations);
+                refined_outcome(r, iterations, seconds)
             })
             .map_err(|e| e.to_string())
     });
@@ -240,16 +246,9 @@ fn fit_outcome(
         let result = refine_by_shooting(logs, &robot, &report, &s, &settings.fit, &|_, _| {});
         let seconds = separable_seconds + start.elapsed().as_secs_f64();
         result
-            .map(|r| FitOutcome {
-                // Outside `identify` too: no checks.
-                model_error: model_error_kinds(&r),
-                status: r.status.name(),
-                refine_iterations: r.shooting.as_ref().map(|x| x.iterations),
-                seconds,
-                rms: data.residual_rms(&r.estimate),
-                parameters: r.parameters,
-                rms_at_truth,
-                floor,
+            .map(|r| {
+                let iterations = r.shooting.as_ref().map(|x| x.iterations);
+                refined_outcome(r, iterations, seconds)
             })
             .map_err(|e| e.to_string())
     });
