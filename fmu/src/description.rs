@@ -97,6 +97,13 @@ struct ModelDescription {
     generation_tool: String,
     #[serde(rename = "@variableNamingConvention")]
     naming: &'static str,
+    #[serde(
+        rename = "@numberOfEventIndicators",
+        skip_serializing_if = "Option::is_none"
+    )]
+    event_indicators: Option<usize>,
+    #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none")]
+    model_exchange: Option<ModelExchange>,
     #[serde(rename = "CoSimulation")]
     co_simulation: CoSimulation,
     #[serde(rename = "UnitDefinitions")]
@@ -111,6 +118,27 @@ struct ModelDescription {
     variables: ModelVariables,
     #[serde(rename = "ModelStructure")]
     structure: ModelStructure,
+}
+
+/// The `ModelExchange` element: the same binary as co-simulation, the same identifier.
+#[derive(Serialize)]
+struct ModelExchange {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: &'static str,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@completedIntegratorStepNotNeeded")]
+    completed_integrator_step_not_needed: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    once_per_process: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions")]
+    no_memory_management: bool,
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    get_set_state: bool,
+    #[serde(rename = "@canSerializeFMUstate")]
+    serialize_state: bool,
+    #[serde(rename = "@providesDirectionalDerivative")]
+    directional_derivative: bool,
 }
 
 #[derive(Serialize)]
@@ -266,6 +294,9 @@ enum VariableElement {
         max: Option<String>,
         #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
         start: Option<String>,
+        /// For a state derivative: the index of its state in `ModelVariables`.
+        #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
+        derivative: Option<usize>,
     },
     Enumeration {
         #[serde(rename = "@declaredType")]
@@ -279,6 +310,8 @@ enum VariableElement {
 struct ModelStructure {
     #[serde(rename = "Outputs")]
     outputs: Unknowns,
+    #[serde(rename = "Derivatives", skip_serializing_if = "Option::is_none")]
+    derivatives: Option<Unknowns>,
     #[serde(rename = "InitialUnknowns")]
     initial_unknowns: Unknowns,
 }
@@ -397,6 +430,14 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
         .filter(|(_, v)| v.causality == Causality::Input)
         .map(|(i, _)| (i + 1).to_string())
         .collect();
+    // A variable's index in `ModelVariables` (its value reference + 1), by name; the
+    // model's Model Exchange description names only variables of its table (a unit test).
+    let index_of = |name: &str| {
+        table
+            .value_reference(name)
+            .map_or(0, |vr| vr.0 as usize + 1)
+    };
+    let me_states = M::MODEL_EXCHANGE.map_or(&[][..], |me| me.states);
     let mut outputs = Vec::new();
     let mut initial_unknowns = Vec::new();
     let scalar_variables = table
@@ -412,6 +453,13 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
                         String::new()
                     }),
                 });
+            }
+            // Outputs, and the continuous states and their derivatives (all `calculated`),
+            // are the initial unknowns (FMI 2.0 section 2.2.8).
+            let me_variable = me_states
+                .iter()
+                .any(|s| s.state == v.name || s.derivative == v.name);
+            if v.causality == Causality::Output || me_variable {
                 initial_unknowns.push(Unknown {
                     index: i + 1,
                     dependencies: None,
@@ -430,6 +478,10 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
                     min: v.range().map(|r| format_real(r.min)),
                     max: v.range().map(|r| format_real(r.max)),
                     start,
+                    derivative: me_states
+                        .iter()
+                        .find(|s| s.derivative == v.name)
+                        .map(|s| index_of(s.state)),
                 },
                 Access::Enumeration(e) => VariableElement::Enumeration {
                     declared_type: e.choice.type_name,
@@ -456,6 +508,17 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
         license: "MIT OR Apache-2.0",
         generation_tool: format!("scara-fmu {VERSION}"),
         naming: "flat",
+        event_indicators: M::MODEL_EXCHANGE.map(|me| me.event_indicators),
+        model_exchange: M::MODEL_EXCHANGE.map(|_| ModelExchange {
+            model_identifier: M::MODEL_IDENTIFIER,
+            needs_execution_tool: false,
+            completed_integrator_step_not_needed: true,
+            once_per_process: false,
+            no_memory_management: true,
+            get_set_state: true,
+            serialize_state: true,
+            directional_derivative: M::PROVIDES_DIRECTIONAL_DERIVATIVE,
+        }),
         co_simulation: CoSimulation {
             model_identifier: M::MODEL_IDENTIFIER,
             needs_execution_tool: false,
@@ -467,7 +530,7 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
             no_memory_management: true,
             get_set_state: true,
             serialize_state: true,
-            directional_derivative: false,
+            directional_derivative: M::PROVIDES_DIRECTIONAL_DERIVATIVE,
         },
         units: UnitDefinitions { units: unit_defs },
         types: TypeDefinitions { types },
@@ -487,6 +550,26 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
         },
         structure: ModelStructure {
             outputs: Unknowns { unknowns: outputs },
+            derivatives: M::MODEL_EXCHANGE.map(|me| Unknowns {
+                unknowns: me
+                    .states
+                    .iter()
+                    .map(|s| Unknown {
+                        index: index_of(s.derivative),
+                        // In increasing order, as FMI 2.0 requires.
+                        dependencies: Some({
+                            let mut known: Vec<usize> =
+                                s.dependencies.iter().map(|d| index_of(d)).collect();
+                            known.sort_unstable();
+                            known
+                                .iter()
+                                .map(usize::to_string)
+                                .collect::<Vec<_>>()
+                                .join(" ")
+                        }),
+                    })
+                    .collect(),
+            }),
             initial_unknowns: Unknowns {
                 unknowns: initial_unknowns,
             },

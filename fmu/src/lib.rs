@@ -30,7 +30,7 @@ pub mod start_values;
 pub mod variables;
 
 pub use error::{FmuError, FmuModelError};
-pub use model::FmuModel;
+pub use model::{FmuModel, ModelExchange};
 
 /// The FMI 2.0 types and function-pointer types from the standard's headers (bindgen).
 pub use fmi_sys::fmi2 as sys;

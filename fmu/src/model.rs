@@ -4,8 +4,31 @@
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use crate::error::FmuModelError;
+use crate::error::{FmuError, FmuModelError};
 use crate::variables::Table;
+
+/// One continuous state of a Model Exchange model, as `modelDescription.xml` declares it.
+#[derive(Debug, Clone, Copy)]
+pub struct ContinuousState {
+    /// The state variable's name.
+    pub state: &'static str,
+    /// The name of its derivative's variable (a local with `derivative` set to the state).
+    pub derivative: &'static str,
+    /// The knowns (continuous states and inputs, by name) the derivative depends on: a
+    /// superset of those with a nonzero partial derivative anywhere
+    /// (`ModelStructure/Derivatives`).
+    pub dependencies: &'static [&'static str],
+}
+
+/// What `modelDescription.xml` says of a model's Model Exchange interface (see
+/// [`ModelExchange`]).
+#[derive(Debug, Clone, Copy)]
+pub struct ModelExchangeInfo {
+    /// The continuous states, in the order of `fmi2GetContinuousStates`.
+    pub states: &'static [ContinuousState],
+    /// `numberOfEventIndicators`: fixed by the description, whatever the parameters.
+    pub event_indicators: usize,
+}
 
 /// A co-simulation model behind the FMI boundary.
 ///
@@ -22,6 +45,14 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + 'static {
     /// `true` when outputs depend on the current inputs without a step in between (the
     /// controller); `false` when they depend on states and time only.
     const DIRECT_FEEDTHROUGH: bool;
+
+    /// The Model Exchange interface, for a model that also implements [`ModelExchange`]
+    /// (the plant); `None` for a co-simulation-only model, which `fmi2Instantiate` refuses
+    /// as `fmi2ModelExchange`.
+    const MODEL_EXCHANGE: Option<ModelExchangeInfo> = None;
+    /// `providesDirectionalDerivative`: whether
+    /// [`FmuModel::directional_derivative`] answers.
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = false;
 
     /// The variable table.
     fn table() -> Table<Self>;
@@ -60,4 +91,45 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + 'static {
     /// Advance from `t` over `h` seconds (`h > 0`, finite, checked by the caller). On an
     /// error (a result that is not finite) the model keeps its state from before the step.
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuModelError>;
+
+    /// `fmi2GetDirectionalDerivative`: `out[i] = Σ_j ∂unknowns[i]/∂knowns[j] · seed[j]`
+    /// at the current state, inputs and time, exactly (no finite differences). The slices
+    /// have the lengths the caller checked (`out` as `unknowns`, `seed` as `knowns`).
+    fn directional_derivative(
+        &self,
+        _unknowns: &[u32],
+        _knowns: &[u32],
+        _seed: &[f64],
+        _out: &mut [f64],
+    ) -> Result<(), FmuError> {
+        Err(FmuError::Unsupported {
+            function: "fmi2GetDirectionalDerivative",
+            capability: "providesDirectionalDerivative",
+        })
+    }
+}
+
+/// A model with continuous states that an importer's solver integrates (FMI 2.0 Model
+/// Exchange), besides its own co-simulation step. Its states and derivatives are described
+/// by [`FmuModel::MODEL_EXCHANGE`], which must be `Some` with as many states as
+/// [`ModelExchange::continuous_states`] has.
+pub trait ModelExchange: FmuModel {
+    /// Set the model's time (s), which its right-hand side reads (`fmi2SetTime`).
+    fn set_time(&mut self, time: f64);
+
+    /// The continuous states, in the order of [`ModelExchangeInfo::states`].
+    fn continuous_states(&self, x: &mut [f64]);
+
+    /// Overwrite the continuous states (finite, checked by the caller).
+    fn set_continuous_states(&mut self, x: &[f64]);
+
+    /// The state derivatives at the current time, states and inputs.
+    fn derivatives(&self, dx: &mut [f64]);
+
+    /// Nominal magnitude of each state (`fmi2GetNominalsOfContinuousStates`).
+    fn nominals(&self, nominal: &mut [f64]);
+
+    /// The event indicators (as many as [`ModelExchangeInfo::event_indicators`]): a state
+    /// event is where one changes sign.
+    fn event_indicators(&self, z: &mut [f64]);
 }

@@ -34,6 +34,8 @@ pub enum Unit {
     RadPerS,
     /// rad/s².
     RadPerS2,
+    /// rad/s³: the rate of a filtered acceleration (the plant's `der(af1)`).
+    RadPerS3,
     /// N·m.
     Nm,
     /// N·m/rad (proportional gains).
@@ -70,10 +72,11 @@ pub type Exponents = (i32, i32, i32, i32);
 
 impl Unit {
     /// Every unit, in the order they are declared.
-    pub const ALL: [Unit; 17] = [
+    pub const ALL: [Unit; 18] = [
         Unit::Rad,
         Unit::RadPerS,
         Unit::RadPerS2,
+        Unit::RadPerS3,
         Unit::Nm,
         Unit::NmPerRad,
         Unit::NmPerRadS,
@@ -96,6 +99,7 @@ impl Unit {
             Unit::Rad => "rad",
             Unit::RadPerS => "rad/s",
             Unit::RadPerS2 => "rad/s2",
+            Unit::RadPerS3 => "rad/s3",
             Unit::Nm => "N.m",
             Unit::NmPerRad => "N.m/rad",
             Unit::NmPerRadS => "N.m/(rad.s)",
@@ -119,6 +123,7 @@ impl Unit {
             Unit::Rad => "Angle",
             Unit::RadPerS => "AngularVelocity",
             Unit::RadPerS2 => "AngularAcceleration",
+            Unit::RadPerS3 => "AngularJerk",
             Unit::Nm => "Torque",
             Unit::NmPerRad => "RotationalStiffness",
             Unit::NmPerRadS => "IntegralGain",
@@ -142,6 +147,7 @@ impl Unit {
             Unit::Rad => (0, 0, 0, 1),
             Unit::RadPerS => (0, 0, -1, 1),
             Unit::RadPerS2 => (0, 0, -2, 1),
+            Unit::RadPerS3 => (0, 0, -3, 1),
             Unit::Nm => (1, 2, -2, 0),
             Unit::NmPerRad => (1, 2, -2, -1),
             Unit::NmPerRadS => (1, 2, -3, -1),

@@ -419,3 +419,18 @@ fn the_plants_state_is_refused_by_the_controller() {
     p.free(ps);
     assert_eq!(torque(&f), before);
 }
+
+#[test]
+fn model_exchange_is_refused_with_a_message() {
+    let guid = scara_fmu::description::guid(&ControllerFmu::default());
+    let me = harness::instantiate(
+        api!(ScaraController),
+        "me",
+        &guid,
+        scara_fmu::sys::fmi2Type_fmi2ModelExchange,
+    );
+    assert!(me.is_none());
+    assert!(harness::messages("me")
+        .iter()
+        .any(|(_, m)| m.contains("co-simulation only, not model exchange")));
+}

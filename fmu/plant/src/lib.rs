@@ -1,5 +1,6 @@
-//! The `ScaraPlant` FMU: every `fmi2*` function of the FMI 2.0 common and co-simulation API,
-//! exported from this cdylib for [`scara_fmu::models::PlantFmu`].
+//! The `ScaraPlant` FMU: every `fmi2*` function of the FMI 2.0 common, co-simulation and
+//! model-exchange API, exported from this cdylib for [`scara_fmu::models::PlantFmu`].
 #![allow(non_snake_case)]
 
 scara_fmu::export_fmi2!(scara_fmu::models::PlantFmu);
+scara_fmu::export_fmi2_model_exchange!(scara_fmu::models::PlantFmu);

@@ -60,15 +60,17 @@ fn run(f: &Fmu, t0: f64, steps: usize, h: f64) -> Vec<Vec<f64>> {
 }
 
 #[test]
-fn wrong_guid_empty_name_and_model_exchange_are_refused() {
+fn wrong_guid_and_empty_name_are_refused() {
     let api = api!(ScaraPlant);
     assert!(harness::instantiate(api, "g1", "{not-the-guid}", fmi2Type_fmi2CoSimulation).is_none());
     assert!(harness::messages("g1")
         .iter()
         .any(|(_, m)| m.contains("GUID")));
     assert!(harness::instantiate(api, "", &guid(), fmi2Type_fmi2CoSimulation).is_none());
-    assert!(harness::instantiate(api, "g3", &guid(), fmi2Type_fmi2ModelExchange).is_none());
-    assert!(harness::messages("g3")[0].1.contains("co-simulation"));
+    // The plant is model exchange as well (tests/model_exchange.rs); an unknown type is not.
+    assert!(harness::instantiate(api, "g3", &guid(), fmi2Type_fmi2ModelExchange).is_some());
+    assert!(harness::instantiate(api, "g4", &guid(), 7).is_none());
+    assert!(harness::messages("g4")[0].1.contains("unknown fmuType 7"));
     // NULL name and NULL callbacks do not crash either.
     // SAFETY: NULL for every pointer is what this checks; the FMU refuses them without
     // reading.
@@ -396,21 +398,6 @@ fn two_instances_stepped_alternately_do_not_disturb_each_other() {
 #[test]
 fn unsupported_functions_say_so() {
     let f = started("unsupported");
-    // SAFETY: `f.c` is a live instance of the crate under test and every other pointer is
-    // NULL (with a count of 0) or to a local that holds the elements given.
-    let s = unsafe {
-        (f.api.directional)(
-            f.c,
-            std::ptr::null(),
-            0,
-            std::ptr::null(),
-            0,
-            std::ptr::null(),
-            std::ptr::null_mut(),
-        )
-    };
-    assert_eq!(s, ERROR);
-    assert!(f.last_message().contains("providesDirectionalDerivative"));
     // SAFETY: `f.c` is a live instance of the crate under test and every other pointer is
     // NULL (with a count of 0) or to a local that holds the elements given.
     assert_eq!(unsafe { (f.api.cancel_step)(f.c) }, ERROR);

@@ -160,3 +160,18 @@ fn deserialized_states_are_validated_as_initialization_validates() {
     }
     assert_eq!(f.get_real(&OUTPUTS.map(vr)).unwrap(), before);
 }
+
+#[test]
+fn model_exchange_is_refused_with_a_message() {
+    let guid = scara_fmu::description::guid(&ReferenceFmu::default());
+    let me = harness::instantiate(
+        api!(ScaraReference),
+        "me",
+        &guid,
+        scara_fmu::sys::fmi2Type_fmi2ModelExchange,
+    );
+    assert!(me.is_none());
+    assert!(harness::messages("me")
+        .iter()
+        .any(|(_, m)| m.contains("co-simulation only, not model exchange")));
+}

@@ -90,3 +90,25 @@ macro_rules! export_fmi2 {
         $crate::__fmi2_export!(fmi2GetStringStatus: fmi2GetStringStatusTYPE(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status = imp::get_string_status::<$model>);
     };
 }
+
+/// Export the model-exchange functions of the FMI 2.0 API for `$model` (an
+/// [`FmuModel`](crate::FmuModel) that implements [`ModelExchange`](crate::ModelExchange)),
+/// beside those of [`export_fmi2!`](crate::export_fmi2), which must be expanded in the same
+/// crate: one library then serves both interfaces, as its `modelDescription.xml` says.
+#[macro_export]
+macro_rules! export_fmi2_model_exchange {
+    ($model:ty) => {
+        use $crate::sys::fmi2EventInfo;
+
+        $crate::__fmi2_export!(fmi2SetTime: fmi2SetTimeTYPE(c: fmi2Component, time: fmi2Real) -> fmi2Status = imp::set_time::<$model>);
+        $crate::__fmi2_export!(fmi2SetContinuousStates: fmi2SetContinuousStatesTYPE(c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status = imp::set_continuous_states::<$model>);
+        $crate::__fmi2_export!(fmi2GetContinuousStates: fmi2GetContinuousStatesTYPE(c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status = imp::get_continuous_states::<$model>);
+        $crate::__fmi2_export!(fmi2GetDerivatives: fmi2GetDerivativesTYPE(c: fmi2Component, derivatives: *mut fmi2Real, nx: usize) -> fmi2Status = imp::get_derivatives::<$model>);
+        $crate::__fmi2_export!(fmi2GetNominalsOfContinuousStates: fmi2GetNominalsOfContinuousStatesTYPE(c: fmi2Component, x_nominal: *mut fmi2Real, nx: usize) -> fmi2Status = imp::get_nominals_of_continuous_states::<$model>);
+        $crate::__fmi2_export!(fmi2GetEventIndicators: fmi2GetEventIndicatorsTYPE(c: fmi2Component, event_indicators: *mut fmi2Real, ni: usize) -> fmi2Status = imp::get_event_indicators::<$model>);
+        $crate::__fmi2_export!(fmi2EnterEventMode: fmi2EnterEventModeTYPE(c: fmi2Component) -> fmi2Status = imp::enter_event_mode::<$model>);
+        $crate::__fmi2_export!(fmi2NewDiscreteStates: fmi2NewDiscreteStatesTYPE(c: fmi2Component, event_info: *mut fmi2EventInfo) -> fmi2Status = imp::new_discrete_states::<$model>);
+        $crate::__fmi2_export!(fmi2EnterContinuousTimeMode: fmi2EnterContinuousTimeModeTYPE(c: fmi2Component) -> fmi2Status = imp::enter_continuous_time_mode::<$model>);
+        $crate::__fmi2_export!(fmi2CompletedIntegratorStep: fmi2CompletedIntegratorStepTYPE(c: fmi2Component, no_set_prior: fmi2Boolean, enter_event_mode: *mut fmi2Boolean, terminate_simulation: *mut fmi2Boolean) -> fmi2Status = imp::completed_integrator_step::<$model>);
+    };
+}

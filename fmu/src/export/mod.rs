@@ -22,9 +22,11 @@
 #![allow(clippy::missing_safety_doc)]
 
 mod macros;
+mod model_exchange;
 mod states;
 mod values;
 
+pub use model_exchange::*;
 pub use states::*;
 pub use values::*;
 
@@ -36,7 +38,7 @@ use std::ptr;
 use fmi_sys::fmi2::*;
 
 use crate::error::FmuError;
-use crate::instance::{Instance, LogLevel, LogSink, Status};
+use crate::instance::{Instance, Interface, LogLevel, LogSink, Status};
 use crate::model::FmuModel;
 use crate::start_values;
 
@@ -189,8 +191,9 @@ pub fn get_version() -> *const c_char {
     fmi2Version.as_ptr().cast()
 }
 
-/// `fmi2Instantiate`: NULL on an empty name, a wrong GUID, a type other than
-/// co-simulation or an unusable start-value file, each with a logged reason.
+/// `fmi2Instantiate`: NULL on an empty name, a wrong GUID, model exchange for a model
+/// without it (co-simulation only), an unknown type or an unusable start-value file, each
+/// with a logged reason.
 pub unsafe fn instantiate<M: FmuModel>(
     instance_name: fmi2String,
     fmu_type: fmi2Type,
@@ -230,12 +233,19 @@ pub unsafe fn instantiate<M: FmuModel>(
         if name.is_empty() {
             return refuse("instanceName must be a non-empty string".into());
         }
-        if fmu_type != fmi2Type_fmi2CoSimulation {
+        let interface = if fmu_type == fmi2Type_fmi2CoSimulation {
+            Interface::CoSimulation
+        } else if fmu_type != fmi2Type_fmi2ModelExchange {
+            return refuse(format!("unknown fmuType {fmu_type}"));
+        } else if M::MODEL_EXCHANGE.is_some() {
+            Interface::ModelExchange
+        } else {
             return refuse(format!(
-                "{} supports co-simulation only (fmuType = {fmu_type})",
+                "{} supports co-simulation only, not model exchange (fmuType = \
+                 fmi2ModelExchange)",
                 M::MODEL_IDENTIFIER
             ));
-        }
+        };
         // SAFETY: `fmuResourceLocation` is NULL or a NUL-terminated string (the module's
         // contract).
         let model = match start_values::load::<M>(unsafe { str_arg(resource_location) }) {
@@ -253,7 +263,7 @@ pub unsafe fn instantiate<M: FmuModel>(
                 },
             ) as LogSink
         });
-        let instance = Instance::new(name, model, sink, logging_on != 0);
+        let instance = Instance::with_interface(interface, name, model, sink, logging_on != 0);
         // SAFETY: `fmuGUID` is NULL or a NUL-terminated string (the module's contract).
         let given = unsafe { str_arg(guid) }.unwrap_or("");
         if given != instance.guid() {
@@ -356,27 +366,27 @@ pub unsafe fn reset<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     unsafe { with_instance::<M>(c, "fmi2Reset", |i| i.reset()) }
 }
 
-/// `fmi2GetDirectionalDerivative`: not provided.
+/// `fmi2GetDirectionalDerivative`: exact, where the model provides it.
 pub unsafe fn get_directional_derivative<M: FmuModel>(
     c: fmi2Component,
-    _unknowns: *const fmi2ValueReference,
-    _n_unknown: usize,
-    _knowns: *const fmi2ValueReference,
-    _n_known: usize,
-    _dv_known: *const fmi2Real,
-    _dv_unknown: *mut fmi2Real,
+    unknowns: *const fmi2ValueReference,
+    n_unknown: usize,
+    knowns: *const fmi2ValueReference,
+    n_known: usize,
+    dv_known: *const fmi2Real,
+    dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
-    let function = "fmi2GetDirectionalDerivative";
+    let f = "fmi2GetDirectionalDerivative";
     // SAFETY: `c` is NULL or a live instance of this library (the module's contract), which
-    // `with_instance` checks; the other pointers are not read (the function is not
-    // provided).
+    // `with_instance` checks; `unknowns` and `dv_unknown` hold `n_unknown` elements,
+    // `knowns` and `dv_known` `n_known` (NULL refused unless the count is 0).
     unsafe {
-        with_instance::<M>(c, function, |i| {
-            i.require_any(function)?;
-            Err(FmuError::Unsupported {
-                function,
-                capability: "providesDirectionalDerivative",
-            })
+        with_instance::<M>(c, f, |i| {
+            let unknowns = slice_in(f, "vUnknown_ref", unknowns, n_unknown)?;
+            let knowns = slice_in(f, "vKnown_ref", knowns, n_known)?;
+            let seed = slice_in(f, "dvKnown", dv_known, n_known)?;
+            let out = slice_out(f, "dvUnknown", dv_unknown, n_unknown)?;
+            i.get_directional_derivative(unknowns, knowns, seed, out)
         })
     }
 }

@@ -11,6 +11,7 @@
 //! `fmi2Error`, and the instance then refuses steps until `fmi2Reset` (or `fmi2SetFMUstate`
 //! to a good state).
 
+mod model_exchange;
 mod states;
 
 use std::collections::HashMap;
@@ -22,21 +23,36 @@ use crate::description;
 use crate::error::{FmuError, FmuModelError};
 use crate::model::FmuModel;
 use crate::variables::{
-    Access, Causality, EnumerationAccess, RealAccess, ValueReference, Variable, VariableType,
+    Access, Causality, EnumerationAccess, RealAccess, ValueReference, Variability, Variable,
+    VariableType,
 };
 
+pub use model_exchange::EventInfo;
 pub use states::{check_snapshot, Snapshot, StateHandle};
 
-/// The states of the FMI 2.0 co-simulation state machine that this FMU can be in
-/// (`fmi2DoStep` is synchronous, so there is no step-in-progress state).
+/// Which FMI 2.0 interface an instance was instantiated for (`fmi2Type`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Interface {
+    /// `fmi2CoSimulation`: the FMU steps itself (`fmi2DoStep`).
+    CoSimulation,
+    /// `fmi2ModelExchange`: the importer's solver integrates the continuous states.
+    ModelExchange,
+}
+
+/// The states of the FMI 2.0 co-simulation and model-exchange state machines that this
+/// FMU can be in (`fmi2DoStep` is synchronous, so there is no step-in-progress state).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ModelState {
     /// After `fmi2Instantiate` or `fmi2Reset`.
     Instantiated,
     /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
     InitializationMode,
-    /// Ready for the next `fmi2DoStep`.
+    /// Ready for the next `fmi2DoStep` (co-simulation).
     StepComplete,
+    /// Model exchange: after initialization or `fmi2EnterEventMode`.
+    EventMode,
+    /// Model exchange: the importer's solver integrates the continuous states.
+    ContinuousTimeMode,
     /// After `fmi2Terminate`.
     Terminated,
     /// After a step failed: only get, reset, free and state functions remain.
@@ -50,6 +66,8 @@ impl ModelState {
             ModelState::Instantiated => "Instantiated",
             ModelState::InitializationMode => "InitializationMode",
             ModelState::StepComplete => "StepComplete",
+            ModelState::EventMode => "EventMode",
+            ModelState::ContinuousTimeMode => "ContinuousTimeMode",
             ModelState::Terminated => "Terminated",
             ModelState::Error => "Error",
         }
@@ -58,24 +76,61 @@ impl ModelState {
 
 use ModelState::*;
 
-/// The states in which each group of functions may be called (FMI 2.0 section 4.2.4).
+/// The states in which each group of functions may be called (FMI 2.0 sections 3.2.3
+/// and 4.2.4). A co-simulation instance is never in `EventMode` or `ContinuousTimeMode`,
+/// a model-exchange instance never in `StepComplete`, so the lists serve both.
 mod allowed {
     use super::ModelState::{self, *};
     pub const SETUP: &[ModelState] = &[Instantiated];
     pub const ENTER_INIT: &[ModelState] = &[Instantiated];
     pub const EXIT_INIT: &[ModelState] = &[InitializationMode];
-    pub const TERMINATE: &[ModelState] = &[StepComplete];
-    pub const GET: &[ModelState] = &[InitializationMode, StepComplete, Terminated, Error];
-    pub const SET: &[ModelState] = &[Instantiated, InitializationMode, StepComplete];
+    pub const TERMINATE: &[ModelState] = &[StepComplete, EventMode, ContinuousTimeMode];
+    pub const GET: &[ModelState] = &[
+        InitializationMode,
+        StepComplete,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ];
+    pub const SET: &[ModelState] = &[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        EventMode,
+        ContinuousTimeMode,
+    ];
     pub const DO_STEP: &[ModelState] = &[StepComplete];
     pub const STATUS: &[ModelState] = &[StepComplete, Terminated];
     pub const ANY: &[ModelState] = &[
         Instantiated,
         InitializationMode,
         StepComplete,
+        EventMode,
+        ContinuousTimeMode,
         Terminated,
         Error,
     ];
+    /// `fmi2GetDerivatives`, `fmi2GetEventIndicators`, `fmi2GetContinuousStates`.
+    pub const ME_GET: &[ModelState] = &[
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ];
+    /// `fmi2GetNominalsOfContinuousStates`.
+    pub const ME_NOMINALS: &[ModelState] = &[
+        Instantiated,
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ];
+    pub const SET_TIME: &[ModelState] = &[EventMode, ContinuousTimeMode];
+    pub const EVENT_MODE: &[ModelState] = &[EventMode];
+    pub const CONTINUOUS_TIME_MODE: &[ModelState] = &[ContinuousTimeMode];
 }
 
 /// Severity of a log message, mapped onto `fmi2Status` by the boundary.
@@ -128,6 +183,7 @@ pub enum Status {
 /// One instance of a model.
 pub struct Instance<M: FmuModel> {
     name: String,
+    interface: Interface,
     guid: String,
     log: Option<LogSink>,
     categories: [bool; LOG_CATEGORIES.len()],
@@ -165,6 +221,7 @@ impl<M: FmuModel> Instance<M> {
         model.start(0.0);
         Self {
             name: name.to_owned(),
+            interface: Interface::CoSimulation,
             guid,
             log,
             categories,
@@ -181,6 +238,26 @@ impl<M: FmuModel> Instance<M> {
                 .collect(),
             states: HashMap::new(),
         }
+    }
+
+    /// [`Instance::new`] for `interface`; model exchange only for a model that has it
+    /// (`fmi2Instantiate` checks [`FmuModel::MODEL_EXCHANGE`]).
+    pub fn with_interface(
+        interface: Interface,
+        name: &str,
+        model: M,
+        log: Option<LogSink>,
+        logging_on: bool,
+    ) -> Self {
+        Self {
+            interface,
+            ..Self::new(name, model, log, logging_on)
+        }
+    }
+
+    /// The interface this instance was instantiated for.
+    pub fn interface(&self) -> Interface {
+        self.interface
     }
 
     /// The GUID of this instance's model description.
@@ -314,7 +391,11 @@ impl<M: FmuModel> Instance<M> {
         self.model.start(self.start_time);
         self.time = self.start_time;
         self.outputs_stale = true;
-        self.state = StepComplete;
+        // Model exchange continues in event mode (the initial event iteration).
+        self.state = match self.interface {
+            Interface::CoSimulation => StepComplete,
+            Interface::ModelExchange => EventMode,
+        };
         Ok(Status::Ok)
     }
 
@@ -467,8 +548,11 @@ impl<M: FmuModel> Instance<M> {
     fn check_settable(&self, function: &'static str, v: &Variable<M>) -> Result<(), FmuError> {
         let reason = match (v.causality, self.state) {
             (Causality::Output | Causality::Local, _) => Some("it is computed by the FMU"),
-            (Causality::Parameter, StepComplete) => {
+            (Causality::Parameter, StepComplete | EventMode | ContinuousTimeMode) => {
                 Some("it is a fixed parameter and initialization has ended")
+            }
+            (Causality::Input, ContinuousTimeMode) if v.variability != Variability::Continuous => {
+                Some("a discrete input changes in event mode only")
             }
             _ => None,
         };

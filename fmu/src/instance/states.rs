@@ -15,7 +15,7 @@ use serde::de::IgnoredAny;
 use serde::{Deserialize, Serialize};
 
 use super::ModelState::{self, *};
-use super::{allowed, check_table, time_tolerance, validate_model, Instance, Status};
+use super::{allowed, check_table, time_tolerance, validate_model, Instance, Interface, Status};
 use crate::error::{FmuError, FmuModelError};
 use crate::model::FmuModel;
 use crate::variables::{Access, Causality};
@@ -174,6 +174,18 @@ impl<M: FmuModel> Instance<M> {
         let (_, _, _, snapshot): (IgnoredAny, IgnoredAny, IgnoredAny, Snapshot<M>) =
             serde_json::from_slice(bytes).map_err(|e| bad(format!("the state is refused: {e}")))?;
         check_snapshot(&snapshot).map_err(FmuError::RefusedSnapshot)?;
+        // A state of the other interface's state machine cannot be continued here.
+        let foreign = match self.interface {
+            Interface::CoSimulation => matches!(snapshot.state, EventMode | ContinuousTimeMode),
+            Interface::ModelExchange => snapshot.state == StepComplete,
+        };
+        if foreign {
+            return Err(bad(format!(
+                "a state in {} belongs to the other FMI interface than this {:?} instance",
+                snapshot.state.name(),
+                self.interface
+            )));
+        }
         Ok(self.register(snapshot))
     }
 }
@@ -204,7 +216,9 @@ pub fn check_snapshot<M: FmuModel>(s: &Snapshot<M>) -> Result<(), FmuModelError>
     }
     match s.state {
         Instantiated | InitializationMode => check_table(&s.model)?,
-        StepComplete | Terminated | Error => validate_model(&s.model)?,
+        StepComplete | EventMode | ContinuousTimeMode | Terminated | Error => {
+            validate_model(&s.model)?
+        }
     }
     for v in M::table().variables() {
         if let (Causality::Output | Causality::Local, Access::Real(real)) = (v.causality, &v.access)

@@ -2,6 +2,7 @@
 
 pub mod controller;
 pub mod plant;
+pub mod plant_jacobian;
 pub mod reference;
 
 pub use controller::ControllerFmu;

@@ -1,5 +1,16 @@
-//! `ScaraPlant`: the arm of `scara_models::Plant`, integrated with RK4 between
-//! communication points.
+//! `ScaraPlant`: the arm of `scara_models::Plant`, as model exchange (the importer's
+//! solver integrates the six states `q1, q2, dq1, dq2, af1, af2` from `der(q1)` …
+//! `der(af2)`) and as co-simulation (RK4 between communication points), from one binary.
+//!
+//! Model exchange: the time-varying mass uncertainty `Δm(t) = A sin(ω t)` is a smooth
+//! function of time inside the right-hand side, so there are no time events. With the smooth
+//! sign (the default) the right-hand side is smooth and there are no state events either;
+//! with `sign_function = exact` the friction jumps where a joint velocity crosses zero,
+//! and the two event indicators are `dq1` and `dq2`. `numberOfEventIndicators` is fixed by
+//! the model description while `sign_function` is a parameter, so the FMU always declares
+//! two; with the smooth sign they are the constant 1 and never cross (an importer then
+//! sees no events). `fmi2GetDirectionalDerivative` is exact, by forward-mode automatic
+//! differentiation of the right-hand side ([`super::plant_jacobian`]).
 
 use nalgebra::Vector2;
 use scara_models::friction::SignRanges;
@@ -12,12 +23,15 @@ use scara_models::{
 };
 use serde::{Deserialize, Serialize};
 
-use super::sign_scales;
+use num_dual::Dual64;
+
+use super::{plant_jacobian, sign_scales};
 use crate::enumerations::item_value;
-use crate::error::FmuModelError;
-use crate::model::FmuModel;
+use crate::error::{FmuError, FmuModelError};
+use crate::model::{ContinuousState, FmuModel, ModelExchange, ModelExchangeInfo};
 use crate::variables::{
-    enumeration, input, output, parameter, Causality, Table, Unit, Variability, Variable,
+    enumeration, input, output, parameter, Causality, Table, Unit, ValueReference, Variability,
+    Variable,
 };
 
 /// Parameters, inputs and states of the plant FMU.
@@ -44,6 +58,9 @@ pub struct PlantFmu {
     pub tau: [f64; 2],
     /// Current state `[q1, q2, dq1, dq2, af1, af2]` (`scara_models::plant::State`).
     pub x: State,
+    /// The time `x` belongs to (s): the end of the last step, or what `fmi2SetTime` set;
+    /// the right-hand side (the `der(…)` variables) is evaluated here.
+    pub time: f64,
 }
 
 /// The plant's initial state (parameters `q1_start` … `dq2_start`). In FMU states it is
@@ -96,6 +113,7 @@ impl Default for PlantFmu {
             internal_step: 1e-4,
             tau: [0.0; 2],
             x: State::zeros(),
+            time: 0.0,
         }
     }
 }
@@ -201,13 +219,69 @@ static VARIABLES: &[Variable<PlantFmu>] = &[
     parameter(DQ1_START.name, DQ1_START, "Initial joint 1 velocity", |m| m.start.dq1, |m, v| m.start.dq1 = v),
     parameter(DQ2_START.name, DQ2_START, "Initial joint 2 velocity", |m| m.start.dq2, |m, v| m.start.dq2 = v),
     parameter(INTERNAL_STEP.name, INTERNAL_STEP, "RK4 step inside a communication step; a step that is not a multiple ends with a shorter substep; at most 1e5 RK4 steps per communication step", |m| m.internal_step, |m, v| m.internal_step = v),
+    output("der(q1)", Causality::Local, Unit::RadPerS, Variability::Continuous, "Derivative of q1", |m| m.derivative()[0]),
+    output("der(q2)", Causality::Local, Unit::RadPerS, Variability::Continuous, "Derivative of q2", |m| m.derivative()[1]),
+    output("der(dq1)", Causality::Local, Unit::RadPerS2, Variability::Continuous, "Derivative of dq1: the joint 1 acceleration", |m| m.derivative()[2]),
+    output("der(dq2)", Causality::Local, Unit::RadPerS2, Variability::Continuous, "Derivative of dq2: the joint 2 acceleration", |m| m.derivative()[3]),
+    output("der(af1)", Causality::Local, Unit::RadPerS3, Variability::Continuous, "Derivative of af1, (der(dq1) - af1)/accel_filter_tau", |m| m.derivative()[4]),
+    output("der(af2)", Causality::Local, Unit::RadPerS3, Variability::Continuous, "Derivative of af2, (der(dq2) - af2)/accel_filter_tau", |m| m.derivative()[5]),
+];
+
+/// Value references of the inputs `tau1`, `tau2` (checked against the table by a test).
+const TAU_VR: [u32; 2] = [0, 1];
+/// Value reference of the first state, `q1`; the six states follow in state order.
+const STATE_VR: u32 = 2;
+/// Value reference of the first derivative, `der(q1)`; the six follow in state order.
+const DERIVATIVE_VR: u32 = 45;
+
+/// What every acceleration depends on: `M(q2)`, the Coriolis terms and both joints'
+/// friction (which reads `af`), and both torques.
+const ACCELERATION_DEPENDENCIES: &[&str] = &["q2", "dq1", "dq2", "af1", "af2", "tau1", "tau2"];
+
+/// The six continuous states, their derivatives and what those depend on.
+const STATES: [ContinuousState; 6] = [
+    ContinuousState {
+        state: "q1",
+        derivative: "der(q1)",
+        dependencies: &["dq1"],
+    },
+    ContinuousState {
+        state: "q2",
+        derivative: "der(q2)",
+        dependencies: &["dq2"],
+    },
+    ContinuousState {
+        state: "dq1",
+        derivative: "der(dq1)",
+        dependencies: ACCELERATION_DEPENDENCIES,
+    },
+    ContinuousState {
+        state: "dq2",
+        derivative: "der(dq2)",
+        dependencies: ACCELERATION_DEPENDENCIES,
+    },
+    ContinuousState {
+        state: "af1",
+        derivative: "der(af1)",
+        dependencies: ACCELERATION_DEPENDENCIES,
+    },
+    ContinuousState {
+        state: "af2",
+        derivative: "der(af2)",
+        dependencies: ACCELERATION_DEPENDENCIES,
+    },
 ];
 
 impl FmuModel for PlantFmu {
     const MODEL_IDENTIFIER: &'static str = "ScaraPlant";
     const DESCRIPTION: &'static str =
-        "Two-joint SCARA arm with modified Stribeck friction and mass uncertainty (RK4 inside)";
+        "Two-joint SCARA arm with modified Stribeck friction and mass uncertainty (model exchange, or co-simulation with RK4 inside)";
     const DIRECT_FEEDTHROUGH: bool = false;
+    const MODEL_EXCHANGE: Option<ModelExchangeInfo> = Some(ModelExchangeInfo {
+        states: &STATES,
+        event_indicators: 2,
+    });
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = true;
 
     fn table() -> Table<Self> {
         Table::new(VARIABLES)
@@ -222,7 +296,12 @@ impl FmuModel for PlantFmu {
         Ok(INTERNAL_STEP.check(self.internal_step)?)
     }
 
-    fn check_state(&self, _time: f64) -> Result<(), FmuModelError> {
+    fn check_state(&self, time: f64) -> Result<(), FmuModelError> {
+        if self.time != time {
+            return Err(FmuModelError::Inconsistent(
+                "the plant's time is not the instance's time",
+            ));
+        }
         if self.plant.sign != self.sign() {
             return Err(FmuModelError::Inconsistent(
                 "the plant's sign function does not match sign_function, sign_epsilon and \
@@ -232,9 +311,10 @@ impl FmuModel for PlantFmu {
         Ok(())
     }
 
-    fn start(&mut self, _start_time: f64) {
+    fn start(&mut self, start_time: f64) {
         self.plant.sign = self.sign();
         self.x = self.start.state();
+        self.time = start_time;
     }
 
     fn check_step(&self, h: f64) -> Result<(), FmuModelError> {
@@ -280,6 +360,7 @@ impl FmuModel for PlantFmu {
         // A diverged step is not committed: the state stays the last finite one.
         if x.iter().all(|v| v.is_finite()) {
             self.x = x;
+            self.time = t + h;
             Ok(())
         } else {
             Err(FmuModelError::Diverged {
@@ -288,9 +369,119 @@ impl FmuModel for PlantFmu {
             })
         }
     }
+
+    fn directional_derivative(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), FmuError> {
+        self.directional(unknowns, knowns, seed, out)
+    }
+}
+
+/// Nominal magnitude of every state: angles in rad, velocities in rad/s and filtered
+/// accelerations in rad/s² are all of order 1 on the paper's trajectories (CVode in fmpy
+/// scales its absolute tolerance by these).
+const NOMINAL: f64 = 1.0;
+
+impl ModelExchange for PlantFmu {
+    fn set_time(&mut self, time: f64) {
+        self.time = time;
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        x.copy_from_slice(self.x.as_slice());
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        self.x = State::from_column_slice(x);
+    }
+
+    fn derivatives(&self, dx: &mut [f64]) {
+        dx.copy_from_slice(self.derivative().as_slice());
+    }
+
+    fn nominals(&self, nominal: &mut [f64]) {
+        nominal.fill(NOMINAL);
+    }
+
+    /// `[dq1, dq2]` with the exact sign, whose friction jumps where a velocity crosses
+    /// zero; the constant 1 with the smooth sign, whose right-hand side is smooth.
+    fn event_indicators(&self, z: &mut [f64]) {
+        match self.plant.sign {
+            SignFunction::Exact => z.copy_from_slice(&[self.x[2], self.x[3]]),
+            SignFunction::Smooth { .. } => z.fill(1.0),
+        }
+    }
 }
 
 impl PlantFmu {
+    /// `ẋ = f(t, x, τ)` at the plant's time, state and torques.
+    pub fn derivative(&self) -> State {
+        self.plant
+            .derivative(self.time, &self.x, &Vector2::from(self.tau))
+    }
+
+    /// The variable's name, for messages.
+    fn name_of(vr: u32) -> &'static str {
+        Self::table()
+            .get(ValueReference(vr))
+            .map_or("no variable", |v| v.name)
+    }
+
+    /// `fmi2GetDirectionalDerivative`: the knowns are the six states and the two torques,
+    /// the unknowns the six derivatives and the states themselves (the outputs `q1` …
+    /// `dq2` are states). One forward-mode pass with the seed as the dual parts.
+    fn directional(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), FmuError> {
+        let function = "fmi2GetDirectionalDerivative";
+        let mut x = self.x.data.0[0].map(Dual64::from_re);
+        let mut tau = self.tau.map(Dual64::from_re);
+        for (&vr, &s) in knowns.iter().zip(seed) {
+            match vr {
+                _ if TAU_VR.contains(&vr) => tau[(vr - TAU_VR[0]) as usize].eps += s,
+                _ if (STATE_VR..STATE_VR + 6).contains(&vr) => x[(vr - STATE_VR) as usize].eps += s,
+                _ => {
+                    return Err(FmuError::BadArgument {
+                        function,
+                        message: format!(
+                            "known value reference {vr} ({}) is not a continuous state \
+                             (q1, q2, dq1, dq2, af1, af2) or an input (tau1, tau2)",
+                            Self::name_of(vr)
+                        ),
+                    })
+                }
+            }
+        }
+        let dx = plant_jacobian::derivative(&self.plant, self.time, &x, &tau);
+        for (&vr, o) in unknowns.iter().zip(out.iter_mut()) {
+            *o = match vr {
+                _ if (DERIVATIVE_VR..DERIVATIVE_VR + 6).contains(&vr) => {
+                    dx[(vr - DERIVATIVE_VR) as usize].eps
+                }
+                _ if (STATE_VR..STATE_VR + 6).contains(&vr) => x[(vr - STATE_VR) as usize].eps,
+                _ => {
+                    return Err(FmuError::BadArgument {
+                        function,
+                        message: format!(
+                            "unknown value reference {vr} ({}) is not a state derivative \
+                             (der(q1) … der(af2)) or a state (q1 … af2)",
+                            Self::name_of(vr)
+                        ),
+                    })
+                }
+            };
+        }
+        Ok(())
+    }
+
     /// The sign function `sign_function`, `sign_epsilon` and `sign_accel_epsilon` give.
     pub fn sign(&self) -> SignFunction {
         SignFunction::of_kind(
