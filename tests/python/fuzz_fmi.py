@@ -3,8 +3,8 @@
 Each sequence of calls runs in its own forked process, so a crash is seen as a signal and a
 hang as a timeout; the parent collects what each child found. Two kinds of sequence:
 
-* ``calls``: random and adversarial calls of the whole FMI 2.0 co-simulation API in any
-  order: instantiation with good and bad arguments, set/get of every variable (and of
+* ``calls``: random and adversarial calls of the whole FMI 2.0 co-simulation API (and, for
+  the plant, of the model-exchange API, on instances of either type) in any order: instantiation with good and bad arguments, set/get of every variable (and of
   references that do not exist) with values at and beyond the declared ``min``/``max``
   and special values (NaN, inf, 5e-324, 1e308...), steps of any size (0 to 1e308) at
   right and wrong communication points, logging switched on and off, FMU states got, set,
@@ -148,6 +148,22 @@ class Model:
             "fmi2GetBooleanStatus": (c_int, [P, c_int, P]),
             "fmi2GetStringStatus": (c_int, [P, c_int, P]),
         }
+        # The model-exchange functions, where the library has them (the plant).
+        me_sig = {
+            "fmi2SetTime": (c_int, [P, c_double]),
+            "fmi2SetContinuousStates": (c_int, [P, P, c_size_t]),
+            "fmi2GetContinuousStates": (c_int, [P, P, c_size_t]),
+            "fmi2GetDerivatives": (c_int, [P, P, c_size_t]),
+            "fmi2GetNominalsOfContinuousStates": (c_int, [P, P, c_size_t]),
+            "fmi2GetEventIndicators": (c_int, [P, P, c_size_t]),
+            "fmi2EnterEventMode": (c_int, [P]),
+            "fmi2NewDiscreteStates": (c_int, [P, P]),
+            "fmi2EnterContinuousTimeMode": (c_int, [P]),
+            "fmi2CompletedIntegratorStep": (c_int, [P, c_int, P, P]),
+        }
+        self.model_exchange = hasattr(lib, "fmi2SetTime")
+        if self.model_exchange:
+            sig.update(me_sig)
         self.f = {}
         for name, (res, args) in sig.items():
             fn = getattr(lib, name)
@@ -292,7 +308,7 @@ class Runner:
         self.names += 1
         name = f"i{self.names}".encode()
         guid = model.guid.encode()
-        kind = CO_SIMULATION
+        kind = MODEL_EXCHANGE if model.model_exchange and self.rng.random() < 0.4 else CO_SIMULATION
         callbacks = byref(self.callbacks)
         resources = model.resources.encode()
         logging_on = self.rng.random() < 0.2
@@ -438,6 +454,7 @@ class Runner:
             (2, self.a_unsupported), (4, self.a_get_state), (4, self.a_set_state),
             (3, self.a_free_state), (3, self.a_serialize), (4, self.a_deserialize),
             (2, self.a_foreign), (3, self.a_drive), (1, self.a_null),
+            (12 if self.model.model_exchange else 0, self.a_model_exchange),
         ]
         weights = [w for w, _ in actions]
         for _ in range(CALLS_PER_SEQUENCE):
@@ -571,6 +588,49 @@ class Runner:
                 raise Failure(f"fmi2GetRealStatus gave {value} with fmi2OK")
             if kind == 2:
                 inst.time = value
+
+    def a_model_exchange(self, inst):
+        """A model-exchange call, right or wrong for the instance's type and state, with
+        counts at and beside the declared 6 states and 2 event indicators."""
+        rng = self.rng
+        fn = rng.choice(["fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetContinuousStates",
+                         "fmi2GetDerivatives", "fmi2GetNominalsOfContinuousStates",
+                         "fmi2GetEventIndicators", "fmi2EnterEventMode", "fmi2NewDiscreteStates",
+                         "fmi2EnterContinuousTimeMode", "fmi2CompletedIntegratorStep",
+                         "fmi2GetDirectionalDerivative"])
+        n = rng.choice([6, 6, 6, 2, 0, 5, 7])
+        if fn == "fmi2SetTime":
+            self.call(inst, fn, rng.uniform(0, 10) if rng.random() < 0.7 else real_value(rng))
+        elif fn == "fmi2SetContinuousStates":
+            x = [rng.uniform(-2, 2) if rng.random() < 0.8 else real_value(rng) for _ in range(n)]
+            self.call(inst, fn, (c_double * max(n, 1))(*x) if rng.random() > 0.03 else None, n)
+        elif fn in ("fmi2GetContinuousStates", "fmi2GetDerivatives",
+                    "fmi2GetNominalsOfContinuousStates", "fmi2GetEventIndicators"):
+            out = (c_double * max(n, 1))()
+            st = self.call(inst, fn, out if rng.random() > 0.03 else None, n)
+            if st == OK and not all(math.isfinite(v) for v in out[:n]):
+                raise Failure(f"{fn} gave {list(out[:n])} with fmi2OK")
+        elif fn == "fmi2NewDiscreteStates":
+            # fmi2EventInfo: five fmi2Boolean and an fmi2Real, 32 bytes; more is harmless.
+            buf = ctypes.create_string_buffer(64)
+            self.call(inst, fn, buf if rng.random() > 0.05 else None)
+        elif fn == "fmi2CompletedIntegratorStep":
+            a, b = c_int(), c_int()
+            self.call(inst, fn, 1, byref(a) if rng.random() > 0.05 else None,
+                      byref(b) if rng.random() > 0.05 else None)
+        elif fn == "fmi2GetDirectionalDerivative":
+            vrs = [v.vr for v in inst.model.reals()]
+            unknown = [rng.choice(vrs) for _ in range(rng.randrange(0, 4))]
+            known = [rng.choice(vrs) for _ in range(rng.randrange(0, 4))]
+            seed = [rng.uniform(-1, 1) if rng.random() < 0.8 else real_value(rng) for _ in known]
+            out = (c_double * max(len(unknown), 1))()
+            st = self.call(inst, fn, (c_uint * max(len(unknown), 1))(*unknown), len(unknown),
+                           (c_uint * max(len(known), 1))(*known), len(known),
+                           (c_double * max(len(known), 1))(*seed), out)
+            if st == OK and not all(math.isfinite(v) for v in out[:len(unknown)]):
+                raise Failure(f"{fn} gave {list(out)} with fmi2OK")
+        else:
+            self.call(inst, fn)
 
     def a_unsupported(self, inst):
         fn = self.rng.choice(["fmi2CancelStep", "fmi2GetDirectionalDerivative",
