@@ -1,4 +1,5 @@
-//! The FMI 2.0 co-simulation boundary of the SCARA models, and their packaging.
+//! The FMI 2.0 co-simulation boundary of the SCARA models (and the plant's model exchange),
+//! and their packaging.
 //!
 //! Three models — [`models::PlantFmu`], [`models::ControllerFmu`] and
 //! [`models::ReferenceFmu`] — each own one variable table ([`variables::Variable`]) that
@@ -8,7 +9,9 @@
 //! [`export_fmi2!`] macro expands, in the three cdylib crates `fmu/plant`,
 //! `fmu/controller` and `fmu/reference`, into every `fmi2*` function of the common and
 //! co-simulation API, each checked against its bindgen type from the FMI 2.0 headers
-//! (`fmi-sys`). [`package::build_fmus`] writes the `.fmu` archives and the `.ssp`;
+//! (`fmi-sys`); [`export_fmi2_model_exchange!`] adds the model-exchange API for a model that
+//! implements [`ModelExchange`] (the plant, in `fmu/plant`). [`package::build_fmus`]
+//! writes the `.fmu` archives and the `.ssp`;
 //! [`import`] loads an archive back and drives it through the C interface, with the
 //! table of FMI functions ([`import::Fmi2Functions`]) that the FMU crates' in-process
 //! boundary tests fill from the exported functions ([`fmi2_functions!`]).
