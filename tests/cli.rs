@@ -510,6 +510,7 @@ fn demo_identifies_packages_and_runs_the_fmus() {
         "fmu/ScaraController.fmu",
         "fmu/ScaraReference.fmu",
         "fmu/ScaraClosedLoop.ssp",
+        "fmu/ScaraClosedLoop.fmu",
         "demo_tracking.png",
     ] {
         assert!(dir.join(f).is_file(), "{f} missing");

@@ -33,7 +33,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .and_then(|p| p.parent())
         .ok_or("cannot locate the target directory")?;
     let packaged = scara_fmu::package::build_fmus(&out, &RobotParams::default(), lib_dir)?;
-    for f in packaged.fmus.iter().chain([&packaged.ssp]) {
+    for f in packaged
+        .fmus
+        .iter()
+        .chain([&packaged.ssp, &packaged.closed_loop])
+    {
         println!("{}", f.display());
     }
     let reference = Sinusoid::default();

@@ -459,7 +459,7 @@ pub fn model_description<M: FmuModel>(model: &M, stop_time: f64) -> String {
         co_simulation: CoSimulation {
             model_identifier: M::MODEL_IDENTIFIER,
             needs_execution_tool: false,
-            variable_step: true,
+            variable_step: M::VARIABLE_COMMUNICATION_STEP,
             interpolate_inputs: false,
             max_output_derivative_order: 0,
             asynchronous: false,
@@ -587,6 +587,7 @@ mod tests {
         ranges_come_from_the_model_crate::<PlantFmu>();
         ranges_come_from_the_model_crate::<ControllerFmu>();
         ranges_come_from_the_model_crate::<ReferenceFmu>();
+        ranges_come_from_the_model_crate::<crate::models::ClosedLoopFmu>();
         // The coefficients of (17) and the NRC gains have units now; l is dimensionless.
         let plant = model_description(&PlantFmu::default(), 10.0);
         assert!(plant.contains("<Unit name=\"s2/rad\">\n      <BaseUnit s=\"2\" rad=\"-1\"/>"));
@@ -608,6 +609,7 @@ mod tests {
         table_is_sound::<PlantFmu>();
         table_is_sound::<ControllerFmu>();
         table_is_sound::<ReferenceFmu>();
+        table_is_sound::<crate::models::ClosedLoopFmu>();
     }
 
     #[test]

@@ -167,6 +167,21 @@ pub enum FmuModelError {
         /// The most RK4 steps one call may take.
         max: u64,
     },
+    /// A communication step of the closed loop that is not a whole number of control
+    /// periods; it is not taken.
+    #[error(
+        "communicationStepSize {} s is not a whole number of control periods (control_period \
+         = {} s); the controller samples every control period and a step must end on a \
+         sampling instant",
+        short(*step),
+        short(*period)
+    )]
+    NotWholePeriods {
+        /// The communication step (s).
+        step: f64,
+        /// The control period (s).
+        period: f64,
+    },
     /// A plant step whose result is not finite; it is not taken.
     #[error(
         "the plant state is no longer finite at t = {} s (tau = [{}, {}] N.m); the step is \

@@ -23,6 +23,11 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + 'static {
     /// controller); `false` when they depend on states and time only.
     const DIRECT_FEEDTHROUGH: bool;
 
+    /// `canHandleVariableCommunicationStepSize`: whether any positive communication step
+    /// may follow any other (the plant, controller and reference), or only the model's
+    /// own constraint allows some (the closed loop: whole control periods).
+    const VARIABLE_COMMUNICATION_STEP: bool = true;
+
     /// The variable table.
     fn table() -> Table<Self>;
 

@@ -1,4 +1,5 @@
-//! Packaging: the three `.fmu` archives and `ScaraClosedLoop.ssp`.
+//! Packaging: the three `.fmu` archives, `ScaraClosedLoop.ssp` of the three, and
+//! `ScaraClosedLoop.fmu`, the same closed loop as one FMU.
 //!
 //! Each FMU holds `modelDescription.xml`, `binaries/linux64/<modelIdentifier>.so` and
 //! `resources/start_values.toml`, with forward slashes. Every archive is written to a
@@ -16,7 +17,7 @@ use zip::write::SimpleFileOptions;
 use crate::description::model_description;
 use crate::error::FmuError;
 use crate::model::FmuModel;
-use crate::models::{ControllerFmu, PlantFmu, ReferenceFmu};
+use crate::models::{ClosedLoopFmu, ControllerFmu, PlantFmu, ReferenceFmu};
 use crate::start_values;
 use crate::variables::Causality;
 
@@ -41,6 +42,8 @@ pub struct Packaged {
     pub fmus: Vec<PathBuf>,
     /// The `.ssp` file.
     pub ssp: PathBuf,
+    /// `ScaraClosedLoop.fmu`.
+    pub closed_loop: PathBuf,
 }
 
 /// The plant with `robot` as its true parameters.
@@ -54,6 +57,15 @@ pub fn plant_model(robot: &RobotParams) -> PlantFmu {
 pub fn controller_model(robot: &RobotParams) -> ControllerFmu {
     let mut m = ControllerFmu::default();
     m.pd.model.robot = *robot;
+    m
+}
+
+/// The closed loop with `robot` as the plant's true parameters and the controller's
+/// nominal model (one set of parameters there).
+pub fn closed_loop_model(robot: &RobotParams) -> ClosedLoopFmu {
+    let mut m = ClosedLoopFmu::default();
+    m.plant.plant.robot = *robot;
+    m.start(0.0);
     m
 }
 
@@ -81,8 +93,8 @@ pub fn find_library(lib_dir: &Path, model_identifier: &str) -> Result<PathBuf, F
     })
 }
 
-/// Write `ScaraPlant.fmu`, `ScaraController.fmu`, `ScaraReference.fmu` and
-/// `ScaraClosedLoop.ssp` into `out_dir` (created if needed). `robot` gives the start
+/// Write `ScaraPlant.fmu`, `ScaraController.fmu`, `ScaraReference.fmu`,
+/// `ScaraClosedLoop.ssp` and `ScaraClosedLoop.fmu` into `out_dir` (created if needed). `robot` gives the start
 /// values of the plant's parameters and of the controller's nominal model; the binaries
 /// come from `lib_dir` (the cargo target directory, e.g. `target/release`).
 pub fn build_fmus(
@@ -101,6 +113,7 @@ pub fn build_fmus(
         fmu_archive(&controller_model(robot), lib_dir)?,
         fmu_archive(&plant_model(robot), lib_dir)?,
     ];
+    let closed_loop = fmu_archive(&closed_loop_model(robot), lib_dir)?;
     std::fs::create_dir_all(out_dir).map_err(|e| FmuError::io(out_dir, e))?;
     let mut staged = Staged::default();
     let result = (|| {
@@ -110,7 +123,16 @@ pub fn build_fmus(
         }
         let ssp = ssp_archive(&archives)?;
         let ssp = staged.write(out_dir, SSP_NAME, &ssp)?;
-        Ok(Packaged { fmus, ssp })
+        let closed_loop = staged.write(
+            out_dir,
+            &format!("{}.fmu", ClosedLoopFmu::MODEL_IDENTIFIER),
+            &closed_loop,
+        )?;
+        Ok(Packaged {
+            fmus,
+            ssp,
+            closed_loop,
+        })
     })();
     match result {
         Ok(p) => {
@@ -401,7 +423,10 @@ mod tests {
     #[test]
     fn archives_have_the_standard_layout_and_the_parameters() {
         let libs = temp_dir("libs");
-        for id in MODEL_IDENTIFIERS {
+        for id in MODEL_IDENTIFIERS
+            .iter()
+            .chain([&ClosedLoopFmu::MODEL_IDENTIFIER])
+        {
             std::fs::write(libs.join(format!("lib{id}.so")), id.as_bytes()).unwrap();
         }
         let out = temp_dir("out");

@@ -200,8 +200,27 @@ pub struct Sample {
 }
 
 impl Sample {
+    /// The controller's sample at control instant `t` with the plant at `x`: the exact
+    /// state and the reference it reads, and the torque it commands for the period that
+    /// starts at `t`. [`simulate`] and the closed-loop FMU both sample this way.
+    #[inline]
+    pub fn at<C: Controller + ?Sized, R: Reference + ?Sized>(
+        controller: &C,
+        reference: &R,
+        t: f64,
+        x: State,
+    ) -> Sample {
+        let input = ControlInput {
+            q: angles(&x),
+            dq: velocities(&x),
+            reference: reference.sample(t),
+        };
+        let tau = controller.torque(&input);
+        Sample { t, x, input, tau }
+    }
+
     /// An error naming the first quantity of this sample that is not finite.
-    fn check_finite(&self) -> Result<(), ModelError> {
+    pub fn check_finite(&self) -> Result<(), ModelError> {
         let r = &self.input.reference;
         let named = [
             ("q1", self.x[0]),
@@ -340,22 +359,36 @@ pub fn simulate<C: Controller + ?Sized, R: Reference + ?Sized>(
     let mut x = x0;
     for k in 0..=n {
         let t = k as f64 * period;
-        let input = ControlInput {
-            q: angles(&x),
-            dq: velocities(&x),
-            reference: reference.sample(t),
-        };
-        let tau = controller.torque(&input);
-        let sample = Sample { t, x, input, tau };
+        let sample = Sample::at(controller, reference, t, x);
         sample.check_finite()?;
         samples.push(sample);
         if k == n {
             break;
         }
-        x = integrate(plant, t, &x, &tau, h, n_sub);
-        controller.advance(&input, period);
+        x = control_period(plant, controller, &sample, &sample.tau, period, n_sub);
     }
     Ok(Trajectory { samples })
+}
+
+/// One control period of the closed loop after `sample` (taken at `sample.t` with
+/// [`Sample::at`]): the plant integrated from `sample.x` over `n_sub` RK4 steps of
+/// `period / n_sub` with the torque `tau` held (the sample's torque, plus whatever
+/// disturbance acts on the joints), then the controller's state advanced by `period`.
+/// Returns the plant state at `sample.t + period`. This is the step [`simulate`] takes
+/// and the closed-loop FMU repeats, so the two cannot drift apart.
+#[inline]
+pub fn control_period<C: Controller + ?Sized>(
+    plant: &Plant,
+    controller: &mut C,
+    sample: &Sample,
+    tau: &Vector2<f64>,
+    period: f64,
+    n_sub: usize,
+) -> State {
+    let h = period / n_sub as f64;
+    let x = integrate(plant, sample.t, &sample.x, tau, h, n_sub);
+    controller.advance(&sample.input, period);
+    x
 }
 
 #[cfg(test)]

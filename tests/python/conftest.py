@@ -17,13 +17,14 @@ import subprocess
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-MODELS = ("ScaraPlant", "ScaraController", "ScaraReference")
+MODELS = ("ScaraPlant", "ScaraController", "ScaraReference", "ScaraClosedLoop")
 
 
 def _run_fixtures_example(out_dir: pathlib.Path) -> None:
     subprocess.run(
         ["cargo", "build", "--release", "-q",
-         "-p", "scara-fmu-plant", "-p", "scara-fmu-controller", "-p", "scara-fmu-reference"],
+         "-p", "scara-fmu-plant", "-p", "scara-fmu-controller", "-p", "scara-fmu-reference",
+         "-p", "scara-fmu-closed-loop"],
         cwd=ROOT, check=True)
     subprocess.run(
         ["cargo", "run", "--release", "-q", "-p", "scara-fmu", "--example", "fmu_fixtures", "--",

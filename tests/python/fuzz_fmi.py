@@ -1,4 +1,4 @@
-"""A seeded, bounded fuzzer for the three packaged FMUs, through their C interface (ctypes).
+"""A seeded, bounded fuzzer for the four packaged FMUs, through their C interface (ctypes).
 
 Each sequence of calls runs in its own forked process, so a crash is seen as a signal and a
 hang as a timeout; the parent collects what each child found. Two kinds of sequence:
@@ -47,7 +47,7 @@ import zipfile
 from ctypes import (CFUNCTYPE, POINTER, Structure, byref, c_char_p, c_double, c_int, c_size_t,
                     c_uint, c_void_p)
 
-MODELS = ("ScaraPlant", "ScaraController", "ScaraReference")
+MODELS = ("ScaraPlant", "ScaraController", "ScaraReference", "ScaraClosedLoop")
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 CO_SIMULATION, MODEL_EXCHANGE = 1, 0
 # A call that takes longer than this (s) fails the run: every call must be bounded. The
@@ -787,8 +787,8 @@ def mutate(rng, blob, models):
     if k < 0.5:
         # The header: tag, model identifier, GUID.
         i = rng.randrange(len(doc) - 1) if len(doc) > 1 else 0
-        doc[i] = rng.choice(["scara-fmu-state-1", "", "ScaraPlant", "ScaraController",
-                             "ScaraReference", models[rng.choice(MODELS)].guid, 7])
+        doc[i] = rng.choice(["scara-fmu-state-1", "", *MODELS,
+                             models[rng.choice(MODELS)].guid, 7])
         return json.dumps(doc).encode()
     # A leaf of the snapshot: replaced, removed or retyped.
     leaves = []
@@ -929,7 +929,7 @@ def jobs_for(seeds, first_seed=0):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--dir", required=True, help="folder with the three .fmu files")
+    ap.add_argument("--dir", required=True, help="folder with the four .fmu files")
     ap.add_argument("--seeds", type=int, default=100)
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--parallel", type=int, default=os.cpu_count() or 2)

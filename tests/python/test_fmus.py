@@ -27,7 +27,7 @@ from fmpy.logging import addLoggerProxy
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.validation import validate_fmu
 
-MODELS = ("ScaraPlant", "ScaraController", "ScaraReference")
+MODELS = ("ScaraPlant", "ScaraController", "ScaraReference", "ScaraClosedLoop")
 FMI2_ERROR = 3
 STEP = 1e-3
 PLANT_OUT = ["q1", "q2", "dq1", "dq2"]

@@ -32,7 +32,7 @@ def test_random_and_adversarial_calls_and_mutated_states_break_no_guarantee(fmu_
     print(f"fuzz ({SEEDS} seeds from {FIRST}): {lines[0]}", file=sys.stderr)
     failures = [line for line in lines[1:] if line.startswith("FAIL")]
     assert run.returncode == 0 and not failures, "\n".join(failures[:20]) or run.stderr
-    models, per_seed_states = 3, sum(1 for s in range(FIRST, FIRST + SEEDS) if s % 4 == 0)
+    models, per_seed_states = 4, sum(1 for s in range(FIRST, FIRST + SEEDS) if s % 4 == 0)
     assert totals["sequences"] == models * (SEEDS + per_seed_states)
     # The run reached what it is meant to: errors, successes, accepted and refused states.
     assert totals["statuses"][0] > 0 and totals["statuses"][3] > 0

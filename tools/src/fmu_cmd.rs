@@ -1,5 +1,5 @@
 //! `scara fmu`: package the plant, controller and reference as FMI 2.0 co-simulation FMUs,
-//! and the closed loop as an SSP.
+//! and the closed loop as an SSP of the three and as one FMU.
 
 use std::path::PathBuf;
 
@@ -9,7 +9,8 @@ use scara_models::GaussianForm;
 
 use crate::scenario::{gaussian_form, load_robot};
 
-/// Write ScaraPlant.fmu, ScaraController.fmu, ScaraReference.fmu and ScaraClosedLoop.ssp.
+/// Write ScaraPlant.fmu, ScaraController.fmu, ScaraReference.fmu, ScaraClosedLoop.ssp and
+/// ScaraClosedLoop.fmu (the closed loop as one FMU).
 #[derive(Debug, clap::Args)]
 pub struct FmuArgs {
     /// Directory to write the archives into (created if missing).
@@ -37,7 +38,11 @@ pub fn run(args: &FmuArgs) -> Result<()> {
         .parent()
         .context("the scara executable has no parent directory")?;
     let packaged = scara_fmu::package::build_fmus(&args.out, &robot, lib_dir)?;
-    for path in packaged.fmus.iter().chain([&packaged.ssp]) {
+    for path in packaged
+        .fmus
+        .iter()
+        .chain([&packaged.ssp, &packaged.closed_loop])
+    {
         say!("{}", path.display());
     }
     Ok(())

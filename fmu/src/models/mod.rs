@@ -1,9 +1,12 @@
-//! The three models: plant, controller and reference, each with its variable table.
+//! The three models: plant, controller and reference, each with its variable table, and
+//! the closed loop of the three in one FMU.
 
+pub mod closed_loop;
 pub mod controller;
 pub mod plant;
 pub mod reference;
 
+pub use closed_loop::ClosedLoopFmu;
 pub use controller::ControllerFmu;
 pub use plant::PlantFmu;
 pub use reference::ReferenceFmu;
