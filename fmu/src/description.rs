@@ -609,7 +609,6 @@ mod tests {
         table_is_sound::<PlantFmu>();
         table_is_sound::<ControllerFmu>();
         table_is_sound::<ReferenceFmu>();
-        table_is_sound::<crate::models::ClosedLoopFmu>();
     }
 
     #[test]

@@ -144,6 +144,15 @@ fn every_parameter_of_the_three_fmus_is_a_parameter_here() {
     ];
     expected.sort_unstable();
     assert_eq!(shared, expected);
+    // Unique names, each described, each its own value reference. (Two parameters share
+    // the enumeration type FrictionModel, friction_model and compensation: a state names
+    // them through the parts' own tables, where each type has one variable.)
+    let names: std::collections::BTreeSet<_> = table().variables().map(|v| v.name).collect();
+    assert_eq!(names.len(), table().len());
+    for (vr, v) in table().iter() {
+        assert!(!v.description.is_empty(), "{}", v.name);
+        assert_eq!(table().value_reference(v.name), Some(vr));
+    }
     let xml = model_description(&ClosedLoopFmu::default(), 10.0);
     assert!(xml.contains("canHandleVariableCommunicationStepSize=\"false\""));
     assert!(xml.contains("modelIdentifier=\"ScaraClosedLoop\""));
