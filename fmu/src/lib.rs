@@ -13,6 +13,7 @@
 //! table of FMI functions ([`import::Fmi2Functions`]) that the FMU crates' in-process
 //! boundary tests fill from the exported functions ([`fmi2_functions!`]).
 
+pub mod cross_check;
 pub mod description;
 pub mod enumerations;
 pub mod error;

@@ -1,8 +1,9 @@
 //! Packaging: the three `.fmu` archives, `ScaraClosedLoop.ssp` of the three, and
 //! `ScaraClosedLoop.fmu`, the same closed loop as one FMU.
 //!
-//! Each FMU holds `modelDescription.xml`, `binaries/linux64/<modelIdentifier>.so` and
-//! `resources/start_values.toml`, with forward slashes. Every archive is written to a
+//! Each FMU holds `modelDescription.xml`, `binaries/<platform>/<modelIdentifier><ext>`
+//! (the build target's: [`platform`] is `linux64`, `win64` or `darwin64`, the extension
+//! `.so`, `.dll` or `.dylib`) and `resources/start_values.toml`, with forward slashes. Every archive is written to a
 //! temporary file in the output directory and renamed into place only once all of them
 //! are complete, so an error leaves no half-written archive behind.
 
@@ -69,14 +70,50 @@ pub fn closed_loop_model(robot: &RobotParams) -> ClosedLoopFmu {
     m
 }
 
-/// Where a model's shared library is in a cargo target directory (`lib<id>.so`, beside the
-/// executables where `cargo build` puts it, or in `deps/` where a build of the tests that
-/// depend on it leaves it), or in a directory of already renamed binaries (`<id>.so`).
+/// The FMI 2.0 platform folder of the build target (`binaries/<platform>/`): `linux64`,
+/// `win64`, `darwin64` (or the 32-bit `linux32`, `win32`) from the target's operating
+/// system and pointer width. On a system FMI 2.0 names no folder for, the folder is the
+/// system's name (`std::env::consts::OS`), which no importer looks for.
+pub fn platform() -> &'static str {
+    const BITS64: bool = cfg!(target_pointer_width = "64");
+    if cfg!(target_os = "linux") {
+        if BITS64 {
+            "linux64"
+        } else {
+            "linux32"
+        }
+    } else if cfg!(target_os = "windows") {
+        if BITS64 {
+            "win64"
+        } else {
+            "win32"
+        }
+    } else if cfg!(target_os = "macos") {
+        "darwin64"
+    } else {
+        std::env::consts::OS
+    }
+}
+
+/// The file name of a model's shared library in the FMU (`<id>.so`, `<id>.dll`,
+/// `<id>.dylib`).
+pub fn binary_name(model_identifier: &str) -> String {
+    format!("{model_identifier}{}", std::env::consts::DLL_SUFFIX)
+}
+
+/// Where a model's shared library is in a cargo target directory (`lib<id>.so`,
+/// `<id>.dll` or `lib<id>.dylib`, beside the executables where `cargo build` puts it, or
+/// in `deps/` where a build of the tests that depend on it leaves it), or in a directory
+/// of already renamed binaries ([`binary_name`]).
 pub fn find_library(lib_dir: &Path, model_identifier: &str) -> Result<PathBuf, FmuError> {
-    let cargo_name = format!("lib{model_identifier}.so");
+    let cargo_name = format!(
+        "{}{model_identifier}{}",
+        std::env::consts::DLL_PREFIX,
+        std::env::consts::DLL_SUFFIX
+    );
     for path in [
         lib_dir.join(&cargo_name),
-        lib_dir.join(format!("{model_identifier}.so")),
+        lib_dir.join(binary_name(model_identifier)),
         lib_dir.join("deps").join(&cargo_name),
     ] {
         if path.is_file() {
@@ -84,10 +121,7 @@ pub fn find_library(lib_dir: &Path, model_identifier: &str) -> Result<PathBuf, F
         }
     }
     Err(FmuError::Io {
-        path: lib_dir
-            .join(format!("lib{model_identifier}.so"))
-            .display()
-            .to_string(),
+        path: lib_dir.join(&cargo_name).display().to_string(),
         message: "the FMU binary is missing; build it with `cargo build --release --workspace`"
             .to_owned(),
     })
@@ -148,12 +182,17 @@ pub fn build_fmus(
 
 /// Files written under temporary names, renamed together at the end.
 #[derive(Default)]
-struct Staged {
+pub(crate) struct Staged {
     files: Vec<(PathBuf, PathBuf)>,
 }
 
 impl Staged {
-    fn write(&mut self, dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, FmuError> {
+    pub(crate) fn write(
+        &mut self,
+        dir: &Path,
+        name: &str,
+        bytes: &[u8],
+    ) -> Result<PathBuf, FmuError> {
         let target = dir.join(name);
         let temp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
         self.files.push((temp.clone(), target.clone()));
@@ -163,14 +202,14 @@ impl Staged {
         Ok(target)
     }
 
-    fn commit(&mut self) -> Result<(), FmuError> {
+    pub(crate) fn commit(&mut self) -> Result<(), FmuError> {
         for (temp, target) in std::mem::take(&mut self.files) {
             std::fs::rename(&temp, &target).map_err(|e| FmuError::io(&target, e))?;
         }
         Ok(())
     }
 
-    fn discard(&mut self) {
+    pub(crate) fn discard(&mut self) {
         for (temp, _) in std::mem::take(&mut self.files) {
             let _ = std::fs::remove_file(temp);
         }
@@ -209,7 +248,10 @@ pub fn fmu_archive<M: FmuModel>(model: &M, lib_dir: &Path) -> Result<Vec<u8>, Fm
                 "modelDescription.xml".to_owned(),
                 model_description(model, DEFAULT_STOP_TIME).into_bytes(),
             ),
-            (format!("binaries/linux64/{id}.so"), binary),
+            (
+                format!("binaries/{}/{}", platform(), binary_name(id)),
+                binary,
+            ),
             (
                 format!("resources/{}", start_values::FILE_NAME),
                 start_values::to_toml(model).into_bytes(),
@@ -427,7 +469,12 @@ mod tests {
             .iter()
             .chain([&ClosedLoopFmu::MODEL_IDENTIFIER])
         {
-            std::fs::write(libs.join(format!("lib{id}.so")), id.as_bytes()).unwrap();
+            let name = format!(
+                "{}{id}{}",
+                std::env::consts::DLL_PREFIX,
+                std::env::consts::DLL_SUFFIX
+            );
+            std::fs::write(libs.join(name), id.as_bytes()).unwrap();
         }
         let out = temp_dir("out");
         let robot = RobotParams {
@@ -443,7 +490,7 @@ mod tests {
             names,
             [
                 "modelDescription.xml",
-                "binaries/linux64/ScaraPlant.so",
+                format!("binaries/{}/{}", platform(), binary_name("ScaraPlant")).as_str(),
                 "resources/start_values.toml"
             ]
         );
@@ -475,10 +522,20 @@ mod tests {
     #[test]
     fn a_missing_binary_leaves_nothing_behind() {
         let libs = temp_dir("partial-libs");
-        std::fs::write(libs.join("libScaraReference.so"), b"x").unwrap();
+        let cargo_name = |id: &str| {
+            format!(
+                "{}{id}{}",
+                std::env::consts::DLL_PREFIX,
+                std::env::consts::DLL_SUFFIX
+            )
+        };
+        std::fs::write(libs.join(cargo_name("ScaraReference")), b"x").unwrap();
         let out = temp_dir("partial-out");
         let e = build_fmus(&out, &RobotParams::default(), &libs).unwrap_err();
-        assert!(e.to_string().contains("libScaraController.so"), "{e}");
+        assert!(
+            e.to_string().contains(&cargo_name("ScaraController")),
+            "{e}"
+        );
         assert_eq!(std::fs::read_dir(&out).unwrap().count(), 0);
     }
 }

@@ -93,34 +93,14 @@ pub fn apply<M: FmuModel>(model: &mut M, text: &str, file: &str) -> Result<(), F
 }
 
 /// The local directory of an `fmuResourceLocation` URI (`file:///…`, `file:/…`,
-/// `file://localhost/…`), percent-decoded.
+/// `file://localhost/…`, `file:///C:/…` on Windows), percent-decoded by the `url` crate
+/// (spaces, `%`, non-ASCII); `None` for another scheme or a remote host.
 pub fn resource_dir(uri: &str) -> Option<PathBuf> {
-    let rest = uri.strip_prefix("file:")?;
-    let path = if let Some(after) = rest.strip_prefix("//") {
-        // An authority: empty or localhost.
-        let slash = after.find('/')?;
-        let (host, path) = after.split_at(slash);
-        if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
-            return None;
-        }
-        path
-    } else {
-        rest
-    };
-    let bytes = path.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            out.push(bytes[i]);
-            i += 1;
-        }
+    let url = url::Url::parse(uri).ok()?;
+    if url.scheme() != "file" {
+        return None;
     }
-    Some(PathBuf::from(String::from_utf8(out).ok()?))
+    url.to_file_path().ok()
 }
 
 /// The model as `fmi2Instantiate` starts it: the defaults, with the start-value file of
@@ -166,7 +146,31 @@ mod tests {
         );
         assert_eq!(resource_dir("file://server/tmp/x"), None);
         assert_eq!(resource_dir("http://x/y"), None);
-        assert_eq!(resource_dir("file:///bad%zz"), None);
+        // An escape that is none stays as written, as the url crate decodes it.
+        assert_eq!(
+            resource_dir("file:///bad%zz"),
+            Some(PathBuf::from("/bad%zz"))
+        );
+    }
+
+    #[test]
+    fn a_folder_with_a_space_and_a_percent_sign_round_trips() {
+        // What an importer passes (the path percent-encoded into a file URI), read back.
+        let dir = std::env::temp_dir().join("scara fmu 100% resources");
+        let uri = url::Url::from_directory_path(&dir).unwrap();
+        assert!(
+            uri.as_str().contains("%20") && uri.as_str().contains("%25"),
+            "{uri}"
+        );
+        assert_eq!(resource_dir(uri.as_str()), Some(dir.clone()));
+        // And a start-value file there is found and applied.
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut plant = PlantFmu::default();
+        plant.plant.robot.m4 = 3.25;
+        std::fs::write(dir.join(FILE_NAME), to_toml(&plant)).unwrap();
+        let loaded: PlantFmu = load(Some(uri.as_str())).unwrap();
+        assert_eq!(loaded.plant.robot.m4, 3.25);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

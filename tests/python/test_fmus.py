@@ -285,9 +285,11 @@ def test_wrong_guid_and_empty_instance_name_are_refused(fmu_dir, unzipped):
         fmu.freeLibrary()
 
 
+# The second folder makes fmpy pass a resource URI with percent-encoded ' ' and '%'.
+@pytest.mark.parametrize("folder", ["plant", "a folder with 100% of a space"])
 def test_start_values_shipped_in_resources_are_applied_and_guarded_by_the_guid(
-        fmu_dir, tmp_path):
-    src = extract(str(fmu_dir / "ScaraPlant.fmu"), unzipdir=str(tmp_path / "plant"))
+        fmu_dir, tmp_path, folder):
+    src = extract(str(fmu_dir / "ScaraPlant.fmu"), unzipdir=str(tmp_path / folder))
     md = read_model_description(str(fmu_dir / "ScaraPlant.fmu"))
     start = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=src, modelIdentifier="ScaraPlant",

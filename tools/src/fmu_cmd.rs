@@ -12,10 +12,15 @@ use crate::scenario::{gaussian_form, load_robot};
 /// Write ScaraPlant.fmu, ScaraController.fmu, ScaraReference.fmu, ScaraClosedLoop.ssp and
 /// ScaraClosedLoop.fmu (the closed loop as one FMU).
 #[derive(Debug, clap::Args)]
+#[command(group(clap::ArgGroup::new("target").required(true).multiple(true).args(["out", "cross_check"])))]
 pub struct FmuArgs {
     /// Directory to write the archives into (created if missing).
     #[arg(long, value_name = "DIR")]
-    pub out: PathBuf,
+    pub out: Option<PathBuf>,
+    /// Write the FMI cross-check tree here: fmus/2.0/cs/<platform>/scara/<version>/<Model>/
+    /// with each FMU, its reference result, inputs and options, and a README.
+    #[arg(long, value_name = "DIR")]
+    pub cross_check: Option<PathBuf>,
     /// Fitted parameters (TOML, as written by identification): they become the start
     /// values of the plant's parameters and of the controller's nominal model.
     #[arg(long, value_name = "FILE")]
@@ -29,21 +34,29 @@ pub struct FmuArgs {
     pub gaussian: Option<GaussianForm>,
 }
 
-/// Package the FMUs. The shared libraries are the `lib<modelIdentifier>.so` files that
-/// `cargo build --release --workspace` puts beside the `scara` executable.
+/// Package the FMUs (and/or the cross-check tree). The shared libraries are the ones
+/// `cargo build --release --workspace` puts beside the `scara` executable
+/// (`lib<modelIdentifier>.so`, `<modelIdentifier>.dll`, `lib<modelIdentifier>.dylib`).
 pub fn run(args: &FmuArgs) -> Result<()> {
     let robot = load_robot(args.robot.as_deref(), args.params.as_deref(), args.gaussian)?;
     let exe = std::env::current_exe().context("cannot locate the scara executable")?;
     let lib_dir = exe
         .parent()
         .context("the scara executable has no parent directory")?;
-    let packaged = scara_fmu::package::build_fmus(&args.out, &robot, lib_dir)?;
-    for path in packaged
-        .fmus
-        .iter()
-        .chain([&packaged.ssp, &packaged.closed_loop])
-    {
-        say!("{}", path.display());
+    if let Some(out) = &args.out {
+        let packaged = scara_fmu::package::build_fmus(out, &robot, lib_dir)?;
+        for path in packaged
+            .fmus
+            .iter()
+            .chain([&packaged.ssp, &packaged.closed_loop])
+        {
+            say!("{}", path.display());
+        }
+    }
+    if let Some(root) = &args.cross_check {
+        for dir in scara_fmu::cross_check::build_tree(root, &robot, lib_dir)? {
+            say!("{}", dir.display());
+        }
     }
     Ok(())
 }

@@ -40,7 +40,8 @@ fn import_error(file: &Path, message: impl Into<String>) -> FmuError {
 static UNPACKED: AtomicUsize = AtomicUsize::new(0);
 
 impl FmuArchive {
-    /// Unpack `path` into a fresh temporary folder and load its `linux64` binary.
+    /// Unpack `path` into a fresh temporary folder and load its binary for this platform
+    /// ([`crate::package::platform`]).
     pub fn open(path: &Path) -> Result<Self, FmuError> {
         let file = std::fs::File::open(path).map_err(|e| import_error(path, e.to_string()))?;
         let mut zip = zip::ZipArchive::new(file).map_err(|e| import_error(path, e.to_string()))?;
@@ -62,13 +63,20 @@ impl FmuArchive {
             .map_err(|e| import_error(path, format!("cannot unpack: {e}")))?;
         let binary = dir
             .join("binaries")
-            .join("linux64")
-            .join(format!("{model_identifier}.so"));
+            .join(crate::package::platform())
+            .join(crate::package::binary_name(&model_identifier));
         // SAFETY: loading runs the library's initialisers; an FMU binary is built to be
         // loaded this way by any importer.
         let library = unsafe { libloading::Library::new(&binary) }.map_err(|e| {
             let _ = std::fs::remove_dir_all(&dir);
-            import_error(path, format!("binaries/linux64/{model_identifier}.so: {e}"))
+            import_error(
+                path,
+                format!(
+                    "binaries/{}/{}: {e}",
+                    crate::package::platform(),
+                    crate::package::binary_name(&model_identifier)
+                ),
+            )
         })?;
         let api = Fmi2Functions::load(&library).map_err(|m| {
             let _ = std::fs::remove_dir_all(&dir);
@@ -113,8 +121,11 @@ impl FmuArchive {
         });
         let c_name = CString::new(name).map_err(|e| import_error(&self.dir, e.to_string()))?;
         let guid = CString::new(self.guid.as_str()).expect("GUID has no NUL");
-        let location = CString::new(format!("file://{}/resources", self.dir.display()))
-            .map_err(|e| import_error(&self.dir, e.to_string()))?;
+        // A file URI, percent-encoded (spaces, '%', non-ASCII), as FMI 2.0 requires.
+        let uri = url::Url::from_directory_path(self.dir.join("resources"))
+            .map_err(|()| import_error(&self.dir, "not an absolute path"))?;
+        let location =
+            CString::new(uri.as_str()).map_err(|e| import_error(&self.dir, e.to_string()))?;
         // SAFETY: the strings and the callbacks outlive the call; the callbacks box lives as
         // long as the instance (it is kept in the `Slave`).
         let component = unsafe {
