@@ -220,10 +220,15 @@ pub fn co_simulation_entries(robot: &RobotParams, lib_dir: &Path) -> Result<Vec<
     ])
 }
 
-/// The Model Exchange entries of the tree, from the ME-capable FMUs given (none yet: the
-/// FMUs are co-simulation only). Written under `fmus/2.0/me/`.
-pub fn model_exchange_entries(me_capable: Vec<Entry>) -> Vec<Entry> {
-    me_capable
+/// The Model Exchange entries of the tree, one per ME-capable FMU, written under
+/// `fmus/2.0/me/` by [`write_tree`]. None of the FMUs has the Model Exchange interface yet,
+/// so the list is empty; an ME-capable FMU adds its entry (archive, reference run with a
+/// solver, inputs, options) here.
+pub fn model_exchange_entries(
+    _robot: &RobotParams,
+    _lib_dir: &Path,
+) -> Result<Vec<Entry>, FmuError> {
+    Ok(Vec::new())
 }
 
 /// The folder of one model in the tree.
@@ -317,7 +322,7 @@ pub fn build_tree(
         message: e.to_string(),
     })?;
     let cs = co_simulation_entries(robot, lib_dir)?;
-    let me = model_exchange_entries(Vec::new());
+    let me = model_exchange_entries(robot, lib_dir)?;
     write_tree(root, &cs, &me)
 }
 

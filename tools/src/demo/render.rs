@@ -96,9 +96,10 @@ pub fn report(f: &DemoFindings) -> String {
     let _ = writeln!(out, "\n## 3. FMUs\n");
     let _ = writeln!(
         out,
-        "`fmu/ScaraPlant.fmu`, `fmu/ScaraController.fmu`, `fmu/ScaraReference.fmu` and \
-         `fmu/ScaraClosedLoop.ssp` (`scara fmu --params fitted.toml`): the fitted values are \
-         the start values of the plant's parameters and of the controller's nominal model.\n"
+        "`fmu/ScaraPlant.fmu`, `fmu/ScaraController.fmu`, `fmu/ScaraReference.fmu`, \
+         `fmu/ScaraClosedLoop.ssp` and `fmu/ScaraClosedLoop.fmu` (the same loop as one FMU) \
+         (`scara fmu --params fitted.toml`): the fitted values are the start values of the \
+         plant's parameters and of the controller's nominal model.\n"
     );
     let _ = writeln!(out, "## 4. The closed loop through the FMUs\n");
     let law = s.law.label();
