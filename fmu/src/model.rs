@@ -53,6 +53,10 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + 'static {
     /// `providesDirectionalDerivative`: whether
     /// [`FmuModel::directional_derivative`] answers.
     const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = false;
+    /// `canHandleVariableCommunicationStepSize`: whether any positive communication step
+    /// may follow any other (the plant, controller and reference), or only the model's
+    /// own constraint allows some (the closed loop: whole control periods).
+    const VARIABLE_COMMUNICATION_STEP: bool = true;
 
     /// The variable table.
     fn table() -> Table<Self>;
