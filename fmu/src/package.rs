@@ -90,6 +90,27 @@ pub fn build_fmus(
     robot: &RobotParams,
     lib_dir: &Path,
 ) -> Result<Packaged, FmuError> {
+    build_fmus_with_gains(out_dir, robot, None, lib_dir)
+}
+
+/// [`build_fmus`], with the controller's gains (NRC's ρ, γ, ε and the `S`, `P`, `D` of
+/// MPD and NRC) as start values in place of the paper's where `gains` is given; its
+/// nominal model is ignored (`robot` is the model).
+pub fn build_fmus_with_gains(
+    out_dir: &Path,
+    robot: &RobotParams,
+    gains: Option<&scara_models::RobustController>,
+    lib_dir: &Path,
+) -> Result<Packaged, FmuError> {
+    let mut controller = controller_model(robot);
+    if let Some(g) = gains {
+        g.validate().map_err(|e| FmuError::StartValues {
+            file: "controller gains".to_owned(),
+            message: e.to_string(),
+        })?;
+        (controller.rho, controller.gamma, controller.epsilon) = (g.rho, g.gamma, g.epsilon);
+        (controller.pd.s, controller.pd.p, controller.pd.d) = (g.pd.s, g.pd.p, g.pd.d);
+    }
     robot.validate().map_err(|e| FmuError::StartValues {
         file: "robot parameters".to_owned(),
         message: e.to_string(),
@@ -98,7 +119,7 @@ pub fn build_fmus(
     // not even the output folder.
     let archives = [
         fmu_archive(&ReferenceFmu::default(), lib_dir)?,
-        fmu_archive(&controller_model(robot), lib_dir)?,
+        fmu_archive(&controller, lib_dir)?,
         fmu_archive(&plant_model(robot), lib_dir)?,
     ];
     std::fs::create_dir_all(out_dir).map_err(|e| FmuError::io(out_dir, e))?;

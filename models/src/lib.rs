@@ -33,7 +33,7 @@ pub mod sim;
 #[cfg(test)]
 mod test_support;
 
-pub use certificate::Certificate;
+pub use certificate::{Certificate, LyapunovConstants};
 pub use control::{
     ControlInput, ControlLaw, ControlLawKind, Controller, ModelBasedPd, NominalModel, Pid,
     RobustController,

@@ -320,6 +320,11 @@ pub struct TabulatedTrajectory {
 }
 
 impl TabulatedTrajectory {
+    /// The time of the last sample (s): from then on the trajectory holds its end value.
+    pub fn end_time(&self) -> f64 {
+        self.time.last().copied().unwrap_or(0.0)
+    }
+
     /// Build from samples; `time` must be strictly increasing, with at least 2 samples.
     pub fn new(time: Vec<f64>, q1: Vec<f64>, q2: Vec<f64>) -> Result<Self, ModelError> {
         if time.len() < 2 {

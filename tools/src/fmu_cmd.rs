@@ -26,6 +26,10 @@ pub struct FmuArgs {
     /// controller's `gaussian`), in place of the robot's.
     #[arg(long, value_parser = gaussian_form())]
     pub gaussian: Option<GaussianForm>,
+    /// Gains file (`scara tune`'s output): start values of the controller's rho, gamma,
+    /// epsilon and S, P, D.
+    #[arg(long, value_name = "FILE")]
+    pub gains: Option<PathBuf>,
 }
 
 /// Package the FMUs. The shared libraries are the `lib<modelIdentifier>.so` files that
@@ -36,7 +40,15 @@ pub fn run(args: &FmuArgs) -> Result<()> {
     let lib_dir = exe
         .parent()
         .context("the scara executable has no parent directory")?;
-    let packaged = scara_fmu::package::build_fmus(&args.out, &robot, lib_dir)?;
+    let gains = match &args.gains {
+        Some(path) => Some(
+            crate::gains::GainsFile::from_toml_file(path)?
+                .apply(&scara_models::RobustController::default())?,
+        ),
+        None => None,
+    };
+    let packaged =
+        scara_fmu::package::build_fmus_with_gains(&args.out, &robot, gains.as_ref(), lib_dir)?;
     for path in packaged.fmus.iter().chain([&packaged.ssp]) {
         say!("{}", path.display());
     }

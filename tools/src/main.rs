@@ -10,7 +10,10 @@ macro_rules! say {
 }
 
 mod demo;
+mod envelope;
+mod fit_region;
 mod fmu_cmd;
+mod gains;
 mod identify_cmd;
 mod identify_report;
 mod markdown;
@@ -19,6 +22,7 @@ mod plot;
 mod reproduce;
 mod scenario;
 mod simulate;
+mod tune;
 
 use std::process::ExitCode;
 
@@ -51,6 +55,9 @@ enum Command {
     Synth(identify_cmd::SynthArgs),
     /// Write a Fourier-series excitation trajectory for identification.
     Excite(identify_cmd::ExciteArgs),
+    /// Choose NRC's rho, gamma, epsilon from a fit's confidence region and an operating
+    /// envelope, for a target ultimate bound within torque limits.
+    Tune(tune::TuneArgs),
 }
 
 fn main() -> ExitCode {
@@ -66,6 +73,7 @@ fn main() -> ExitCode {
         Command::Identify(args) => identify_cmd::run_identify(args),
         Command::Synth(args) => identify_cmd::run_synth(args),
         Command::Excite(args) => identify_cmd::run_excite(args),
+        Command::Tune(args) => tune::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

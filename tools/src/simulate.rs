@@ -55,6 +55,10 @@ pub struct SimulateArgs {
     /// as printed).
     #[arg(long, value_parser = gaussian_form())]
     gaussian: Option<GaussianForm>,
+    /// Gains file (`scara tune`'s output): NRC's rho, gamma, epsilon and the S, P, D of
+    /// NRC and MPD.
+    #[arg(long, value_name = "FILE")]
+    gains: Option<PathBuf>,
     /// Control period (s).
     #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
     control_period: f64,
@@ -108,6 +112,11 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         bail!("--payload must be zero or positive, got {}", args.payload);
     }
     let robot = load_robot(args.robot.as_deref(), args.params.as_deref(), args.gaussian)?;
+    let gains = args
+        .gains
+        .as_deref()
+        .map(crate::gains::GainsFile::from_toml_file)
+        .transpose()?;
     let reference = reference_signal(args.reference, args.trajectory.as_deref())?;
     let mut scenario = Scenario::paper(
         args.controller.into(),
@@ -117,6 +126,9 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         robot,
         args.duration,
     );
+    if let Some(g) = &gains {
+        scenario.law = g.apply_to_law(&scenario.law, args.gains.as_deref())?;
+    }
     scenario.plant.friction = args.plant_friction;
     if args.uncertainty == UncertaintyArg::None {
         scenario.plant.uncertainty = MassUncertainty::NONE;
