@@ -9,6 +9,7 @@ macro_rules! say {
     };
 }
 
+mod campaign;
 mod demo;
 mod envelope;
 mod fit_region;
@@ -58,6 +59,9 @@ enum Command {
     /// Choose NRC's rho, gamma, epsilon from a fit's confidence region and an operating
     /// envelope, for a target ultimate bound within torque limits.
     Tune(tune::TuneArgs),
+    /// Run many closed loops on robots drawn from a fit's covariance under PID, MPD and
+    /// NRC (paper's and tuned gains), or `merge` the shards of one.
+    Campaign(campaign::CampaignArgs),
 }
 
 fn main() -> ExitCode {
@@ -74,6 +78,7 @@ fn main() -> ExitCode {
         Command::Synth(args) => identify_cmd::run_synth(args),
         Command::Excite(args) => identify_cmd::run_excite(args),
         Command::Tune(args) => tune::run(args),
+        Command::Campaign(args) => campaign::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

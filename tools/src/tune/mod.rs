@@ -45,10 +45,14 @@ pub struct TuneArgs {
     #[arg(long, value_name = "T1,T2", value_delimiter = ',')]
     pub torque_limit: Option<Vec<f64>>,
     /// Radius of the ball of tracking errors ‖ê‖ over which ρ bounds ‖Φ‖ and the torque
-    /// is checked; default: the envelope's initial error (0.141 for the sinusoid) or the
-    /// target bound, whichever is larger.
+    /// is checked; default: the envelope's initial error (0.141 for the paper's sinusoid),
+    /// or the target bound where the reference starts without one.
     #[arg(long, value_name = "R")]
     pub error_radius: Option<f64>,
+    /// How far the plant's filtered acceleration (which the Gaussian friction term reads)
+    /// may be from the reference's θ̈d over the search, per joint (rad/s²).
+    #[arg(long, default_value_t = 50.0, value_name = "RAD/S2")]
+    pub accel_deviation: f64,
     /// ρ is the worst ‖Φ‖ found times (1 + this): sampling finds a lower bound of the
     /// supremum.
     #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
@@ -73,6 +77,12 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         Ok(())
     };
     positive("--target-bound", args.target_bound)?;
+    if !(args.accel_deviation.is_finite() && args.accel_deviation >= 0.0) {
+        bail!(
+            "--accel-deviation must be zero or positive, got {}",
+            args.accel_deviation
+        );
+    }
     if !(args.rho_margin.is_finite() && args.rho_margin >= 0.0) {
         bail!(
             "--rho-margin must be zero or positive, got {}",
@@ -104,7 +114,10 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             positive("--error-radius", r)?;
             r
         }
-        None => envelope.initial_error().max(args.target_bound),
+        None => match envelope.initial_error() {
+            r if r > 0.0 => r,
+            _ => args.target_bound,
+        },
     };
     let pd = nominal_pd(&region.nominal, None);
     let found = search::Search {
@@ -112,6 +125,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         envelope: &envelope,
         pd: &pd,
         error_radius,
+        accel_deviation: args.accel_deviation,
     }
     .run(args.samples, args.starts, 400, args.seed);
     let worst = &found.worst;
@@ -196,18 +210,27 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             args.target_bound,
             show_limit(limit)
         );
-        if let Some(b) = d.smallest_feasible_bound {
-            let _ = write!(
-                why,
-                "the split nearest to them peaks at {:.3}, {:.3} N·m; the smallest bound that stays within them is {b:.4}",
-                d.smallest_peak[0], d.smallest_peak[1]
-            );
-        } else {
+        if !design::within(&d.pd_peak, limit) {
             let _ = write!(
                 why,
                 "the MPD part alone peaks at {:.3}, {:.3} N·m over the envelope",
                 d.pd_peak[0], d.pd_peak[1]
             );
+        } else if design::within(&d.smallest_peak, limit) {
+            let _ = write!(
+                why,
+                "every split of kappa within the torque limits fails the sampled closed-loop check \
+                 (the robust gain gamma rho^2 is too high for the 1 ms control period)"
+            );
+        } else {
+            let _ = write!(
+                why,
+                "the split with the smallest torque peaks at {:.3}, {:.3} N·m",
+                d.smallest_peak[0], d.smallest_peak[1]
+            );
+        }
+        if let Some(b) = d.smallest_feasible_bound {
+            let _ = write!(why, "; the smallest bound that can be met is {b:.4}");
         }
         bail!("{why}; nothing written");
     };
@@ -321,9 +344,9 @@ fn render(
         w.phi, found.samples, found.sampled_max, found.iterations, args.starts
     ));
     line(format!(
-        "  at t = {:.3} s, payload {:.3} kg, amplitude x{:.3}, speed x{:.3}, sin(wt) = {:+.3}, e = [{:+.4}, {:+.4}] rad, de = [{:+.4}, {:+.4}] rad/s,",
+        "  at t = {:.3} s, payload {:.3} kg, amplitude x{:.3}, speed x{:.3}, sin(wt) = {:+.3}, e = [{:+.4}, {:+.4}] rad, de = [{:+.4}, {:+.4}] rad/s, a_f = [{:+.3}, {:+.3}] rad/s^2 (|a_f - ddqd| <= {} allowed),",
         w.t, w.condition.payload, w.condition.amplitude, w.condition.speed, w.phase,
-        w.error[0], w.error[1], w.error[2], w.error[3]
+        w.error[0], w.error[1], w.error[2], w.error[3], w.af[0], w.af[1], args.accel_deviation
     ));
     line(format!("  parameters {}.", devs.join(", ")));
     line(format!(
@@ -340,7 +363,7 @@ fn render(
     ));
     if let Some(c) = &d.chosen {
         line(format!(
-            "  epsilon takes {} of kappa (the largest share of {:?} whose peak torque stays within {}),",
+            "  epsilon takes {} of kappa (the largest share of {:?} whose peak torque stays within {} and whose sampled loop holds the bound),",
             c.share,
             design::EPSILON_SHARES,
             show_limit(limit)

@@ -16,8 +16,9 @@ use crate::fit_region::FitRegion;
 
 /// Length of a search vector: 13 whitened parameter deviations, 3 envelope fractions
 /// (payload, amplitude, speed), the time fraction of the reference's span, the phase of the
-/// mass error, and the error `[e1, e2, ė1, ė2]`.
-const DIM: usize = 22;
+/// mass error, the error `[e1, e2, ė1, ė2]`, and the filtered acceleration's deviation
+/// from `θ̈d` (as fractions of [`Search::accel_deviation`]).
+const DIM: usize = 24;
 
 /// One operating point of the search, decoded.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,6 +35,8 @@ pub struct Point {
     pub error: Vector4<f64>,
     /// What the controller sees there.
     pub input: ControlInput,
+    /// The plant's filtered acceleration, which its friction reads (rad/s²).
+    pub af: Vector2<f64>,
     /// `‖Φ‖` there (N·m); 0 where the parameters are not a valid robot.
     pub phi: f64,
 }
@@ -48,6 +51,10 @@ pub struct Search<'a> {
     pub pd: &'a ModelBasedPd,
     /// Radius of the error ball `‖ê‖ ≤ r`.
     pub error_radius: f64,
+    /// How far the plant's filtered acceleration may be from `θ̈d`, per joint (rad/s²):
+    /// in a closed loop it follows the actual `θ̈`, which transients and a high-gain
+    /// robust term shake far from the reference's.
+    pub accel_deviation: f64,
 }
 
 /// What the search found.
@@ -88,13 +95,14 @@ impl Search<'_> {
             dq: r.dq + Vector2::new(e[2], e[3]),
             reference: r,
         };
+        let af = r.ddq
+            + Vector2::new(u[22].clamp(-1.0, 1.0), u[23].clamp(-1.0, 1.0)) * self.accel_deviation;
         let z = DVector::from_vec(z);
         let phi = match self.region.robot(&self.region.at(&z)) {
             Some(robot) => {
                 let plant = self.envelope.plant(robot, &condition);
                 let truth = plant.inertia_constants_at_phase(phase);
-                // The plant's filtered acceleration follows θ̈; on the reference, θ̈d.
-                uncertainty_at(&plant, &truth, self.pd, &input, &r.ddq).norm()
+                uncertainty_at(&plant, &truth, self.pd, &input, &af).norm()
             }
             None => 0.0,
         };
@@ -105,6 +113,7 @@ impl Search<'_> {
             phase,
             error,
             input,
+            af,
             phi: if phi.is_finite() { phi } else { 0.0 },
         }
     }
@@ -135,6 +144,8 @@ impl Search<'_> {
         u[17] = rng.random_range(-1.0..=1.0);
         let on_surface = rng.random_bool(0.5);
         ball(&mut u[18..22], self.error_radius, on_surface, rng);
+        u[22] = rng.random_range(-1.0..=1.0);
+        u[23] = rng.random_range(-1.0..=1.0);
         u
     }
 
@@ -164,8 +175,9 @@ impl Search<'_> {
                 let mut u = u0.clone();
                 u[k] += match k {
                     0..13 => 0.25 * c,
-                    13..18 => 0.1,
-                    _ => 0.25 * self.error_radius.max(1e-6),
+                    13..18 | 22..24 => 0.1,
+                    18..22 => 0.25 * self.error_radius.max(1e-6),
+                    _ => 0.1,
                 };
                 simplex.push(u);
             }
