@@ -41,7 +41,7 @@ impl FitRegion {
         let origin = path.display().to_string();
         let fitted = FittedParams::from_toml_file(path)?;
         let nominal = robot.with_fitted(&fitted).map_err(|e| e.in_file(&origin))?;
-        let estimate = DVector::from_iterator(13, values(&nominal).into_iter());
+        let estimate = DVector::from_iterator(13, values(&nominal));
         let fit = fitted.fit.clone().unwrap_or_default();
         let mut held = Vec::new();
         let mut std_error = DVector::zeros(13);

@@ -53,16 +53,23 @@ impl GainsFile {
     /// or the line).
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self> {
         let file: GainsFile = toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| {
-                    format!(
-                        ", line {}",
-                        text[..s.start.min(text.len())].matches('\n').count() + 1
-                    )
-                })
-                .unwrap_or_default();
-            anyhow!("{origin}{line}: {}", scara_models::one_line(e.message()))
+            let message = scara_models::one_line(e.message());
+            let Some(span) = e.span() else {
+                return anyhow!("{origin}: {message}");
+            };
+            let start = span.start.min(text.len());
+            let line = text[..start].matches('\n').count() + 1;
+            // The key of that line, where the message does not name it already.
+            let key = text
+                .lines()
+                .nth(line - 1)
+                .and_then(|l| l.split_once('='))
+                .map(|(k, _)| k.trim())
+                .filter(|k| !k.is_empty() && !k.starts_with('[') && !message.contains(*k));
+            match key {
+                Some(k) => anyhow!("{origin}, line {line}: {k}: {message}"),
+                None => anyhow!("{origin}, line {line}: {message}"),
+            }
         })?;
         // The PD ranges and ρ, γ, ε ranges, each error naming its key.
         file.apply(&RobustController::default())

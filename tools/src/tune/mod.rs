@@ -39,7 +39,7 @@ pub struct TuneArgs {
     #[command(flatten)]
     pub envelope: EnvelopeArgs,
     /// Target ultimate bound on ‖ê‖ = ‖[e, ė]‖ (rad and rad/s together).
-    #[arg(long, value_name = "BOUND")]
+    #[arg(long, value_name = "BOUND", allow_negative_numbers = true)]
     pub target_bound: f64,
     /// Torque limits of joints 1 and 2 (N·m), e.g. `40,20`; none: no limit.
     #[arg(long, value_name = "T1,T2", value_delimiter = ',')]
