@@ -185,3 +185,48 @@ pub fn design(
         smallest_feasible_bound,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use scara_models::{ModelBasedPd, Plant, ReferenceSample};
+
+    fn inputs() -> Vec<ControlInput> {
+        (0..50)
+            .map(|k| {
+                let t = k as f64 * 0.1;
+                ControlInput {
+                    q: Vector2::new(0.1 + 0.5 * t.sin(), 0.1 + 0.5 * t.sin()),
+                    dq: Vector2::repeat(0.5 * t.cos()),
+                    reference: ReferenceSample {
+                        q: Vector2::repeat(0.5 * t.sin()),
+                        dq: Vector2::repeat(0.5 * t.cos()),
+                        ddq: Vector2::repeat(-0.5 * t.sin()),
+                    },
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_split_meets_the_target_and_a_tight_limit_is_refused() {
+        let base = RobustController::default();
+        let k = LyapunovConstants::for_plant(&Plant::default(), &ModelBasedPd::default());
+        let always = |_: &RobustController, _: f64| true;
+        let d = design(&base, 2.0, k, 2.0, &inputs(), None, &always);
+        let c = d.chosen.expect("no limit: the first share is taken");
+        assert_eq!(c.share, EPSILON_SHARES[0]);
+        assert!((c.bound / 2.0 - 1.0).abs() < 1e-9, "{}", c.bound);
+        assert!((c.nrc.epsilon - 0.5 * d.kappa).abs() < 1e-15);
+        // A limit below what the MPD part alone needs: none, and nothing feasible.
+        let tight = design(&base, 2.0, k, 2.0, &inputs(), Some([1e-3, 1e-3]), &always);
+        assert!(tight.chosen.is_none() && tight.smallest_feasible_bound.is_none());
+        // A sampled check that refuses large γ: a smaller share, then none.
+        let small_gamma = |n: &RobustController, _: f64| n.gamma < 2.0 / (4.0 * d.kappa);
+        let s = design(&base, 2.0, k, 2.0, &inputs(), None, &small_gamma);
+        assert!(s.chosen.unwrap().share < EPSILON_SHARES[0]);
+        let never = |_: &RobustController, _: f64| false;
+        let n = design(&base, 2.0, k, 2.0, &inputs(), None, &never);
+        assert!(n.chosen.is_none() && n.smallest_feasible_bound.is_none());
+    }
+}
