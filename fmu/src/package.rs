@@ -136,6 +136,32 @@ pub fn build_fmus(
     robot: &RobotParams,
     lib_dir: &Path,
 ) -> Result<Packaged, FmuError> {
+    build_fmus_with_gains(out_dir, robot, None, lib_dir)
+}
+
+/// [`build_fmus`], with the controller's gains (NRC's ρ, γ, ε and the `S`, `P`, `D` of
+/// MPD and NRC) as start values in place of the paper's where `gains` is given; its
+/// nominal model is ignored (`robot` is the model).
+pub fn build_fmus_with_gains(
+    out_dir: &Path,
+    robot: &RobotParams,
+    gains: Option<&scara_models::RobustController>,
+    lib_dir: &Path,
+) -> Result<Packaged, FmuError> {
+    let mut controller = controller_model(robot);
+    let mut loop_model = closed_loop_model(robot);
+    if let Some(g) = gains {
+        g.validate().map_err(|e| FmuError::StartValues {
+            file: "controller gains".to_owned(),
+            message: e.to_string(),
+        })?;
+        // The controller FMU and the closed loop's controller alike.
+        for c in [&mut controller, &mut loop_model.controller] {
+            (c.rho, c.gamma, c.epsilon) = (g.rho, g.gamma, g.epsilon);
+            (c.pd.s, c.pd.p, c.pd.d) = (g.pd.s, g.pd.p, g.pd.d);
+        }
+        loop_model.start(0.0);
+    }
     robot.validate().map_err(|e| FmuError::StartValues {
         file: "robot parameters".to_owned(),
         message: e.to_string(),
@@ -144,10 +170,10 @@ pub fn build_fmus(
     // not even the output folder.
     let archives = [
         fmu_archive(&ReferenceFmu::default(), lib_dir)?,
-        fmu_archive(&controller_model(robot), lib_dir)?,
+        fmu_archive(&controller, lib_dir)?,
         fmu_archive(&plant_model(robot), lib_dir)?,
     ];
-    let closed_loop = fmu_archive(&closed_loop_model(robot), lib_dir)?;
+    let closed_loop = fmu_archive(&loop_model, lib_dir)?;
     std::fs::create_dir_all(out_dir).map_err(|e| FmuError::io(out_dir, e))?;
     let mut staged = Staged::default();
     let result = (|| {

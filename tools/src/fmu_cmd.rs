@@ -32,6 +32,10 @@ pub struct FmuArgs {
     /// controller's `gaussian`), in place of the robot's.
     #[arg(long, value_parser = gaussian_form())]
     pub gaussian: Option<GaussianForm>,
+    /// Gains file (`scara tune`'s output): start values of the controller's rho, gamma,
+    /// epsilon and S, P, D.
+    #[arg(long, value_name = "FILE")]
+    pub gains: Option<PathBuf>,
 }
 
 /// Package the FMUs (and/or the cross-check tree). The shared libraries are the ones
@@ -43,8 +47,16 @@ pub fn run(args: &FmuArgs) -> Result<()> {
     let lib_dir = exe
         .parent()
         .context("the scara executable has no parent directory")?;
+    let gains = match &args.gains {
+        Some(path) => Some(
+            crate::gains::GainsFile::from_toml_file(path)?
+                .apply(&scara_models::RobustController::default())?,
+        ),
+        None => None,
+    };
     if let Some(out) = &args.out {
-        let packaged = scara_fmu::package::build_fmus(out, &robot, lib_dir)?;
+        let packaged =
+            scara_fmu::package::build_fmus_with_gains(out, &robot, gains.as_ref(), lib_dir)?;
         for path in packaged
             .fmus
             .iter()
