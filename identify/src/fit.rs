@@ -78,6 +78,14 @@ pub struct FitSettings {
     /// so the motion around `t_k` answers to `(τ_{k−1} + τ_k)/2`, not to `τ_k`; without
     /// this half-sample shift the masses come out biased by several per cent.
     pub zero_order_hold: bool,
+    /// The drive's control period (s), where it is shorter than the log's sample period
+    /// (a 1 kHz drive logged at 500 Hz): the drive then changed its torque between two
+    /// logged samples, the logged `τ_k` was held for one control period only, and the
+    /// motion around `t_k` answers to the torque half a control period before, `τ(t_k −
+    /// h/2)` interpolated between `τ_{k−1}` and `τ_k`, not to their mean (which would be
+    /// half a log period before, and biases `fv` by `M ω² (Δt − h)/2`). `None`: the drive
+    /// is taken to update at the log's rate or faster (the log then sees its steps).
+    pub drive_period: Option<f64>,
     /// Dwells at rest, whose samples are left out of the fit ([`RestDwell`]); `None`
     /// fits every sample as if it were moving.
     pub rest: Option<RestDwell>,
@@ -97,6 +105,23 @@ pub struct FitSettings {
     /// starts where that one ended (the `coarse` module); `None` searches every sample
     /// from every start.
     pub coarse_samples: Option<usize>,
+}
+
+impl FitSettings {
+    /// The weights of `(τ_{k−1}, τ_k)` in the torque the motion at `t_k` answers to, for
+    /// a log sampled every `dt` seconds ([`FitSettings::zero_order_hold`],
+    /// [`FitSettings::drive_period`]): `(0, 1)` without a hold, `(½, ½)` for a drive at
+    /// the log's rate or faster, `(h/2Δt, 1 − h/2Δt)` for a drive of period `h < Δt`.
+    pub fn hold_weights(&self, dt: f64) -> (f64, f64) {
+        if !self.zero_order_hold {
+            return (0.0, 1.0);
+        }
+        let w = match self.drive_period {
+            Some(h) if h < dt => 0.5 * h / dt,
+            _ => 0.5,
+        };
+        (w, 1.0 - w)
+    }
 }
 
 impl Default for FitSettings {
@@ -119,6 +144,7 @@ impl Default for FitSettings {
             huber_k: 1.345,
             refine: None,
             zero_order_hold: true,
+            drive_period: None,
             rest: Some(RestDwell::default()),
             checks: Some(CheckSettings::default()),
             offset: false,
@@ -197,6 +223,14 @@ impl FitSettings {
         }
         if let Some(c) = &self.checks {
             c.validate()?;
+        }
+        if let Some(h) = self.drive_period {
+            if !(h.is_finite() && h > 0.0) {
+                return Err(IdentifyError::setting(
+                    "drive period",
+                    format!("{h} s: must be positive"),
+                ));
+            }
         }
         if !(self.huber_k.is_finite() && self.huber_k > 0.0) {
             return Err(IdentifyError::setting(

@@ -19,7 +19,8 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
             "separable least squares on parallel-filtered inverse dynamics; \
              95 % intervals from the Jacobian at the optimum (batch-means sandwich covariance), \
              widened by the fit's own error on a simulated twin of the logs where the checks \
-             ran ([fit.checks]); a parameter the logs do not determine has determined = false \
+             ran ([fit.checks]), the values corrected for that error where bias_corrected \
+             (each parameter's uncorrected value beside it); a parameter the logs do not determine has determined = false \
              and a reason"
                 .into(),
         ),
@@ -125,6 +126,9 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
             if let Some(x) = &p.experiment {
                 t.insert("experiment".into(), Value::String(x.clone()));
             }
+        }
+        if let Some(raw) = p.uncorrected {
+            t.insert("uncorrected".into(), Value::Float(raw));
         }
         if p.statistical_error != p.std_error {
             t.insert(
@@ -237,6 +241,17 @@ fn checks_table(c: &Checks) -> Table {
             t.insert("halves".into(), Value::String(why.clone()));
         }
         None => {}
+    }
+    if let Some(Ok(twin)) = &c.twin {
+        match &twin.correction {
+            Some(Ok(_)) => {
+                t.insert("bias_corrected".into(), Value::Boolean(c.widened_by_twin));
+            }
+            Some(Err(why)) => {
+                t.insert("bias_correction".into(), Value::String(why.clone()));
+            }
+            None => {}
+        }
     }
     t.insert("interval_scale_factor".into(), Value::Float(c.scale_factor));
     t.insert(

@@ -78,6 +78,10 @@ pub struct ParameterEstimate {
     /// widening by the checks; [`ParameterEstimate::std_error`] is this unless a check
     /// widened it.
     pub statistical_error: f64,
+    /// The fit's value before the checks corrected it for the method's own error on
+    /// simulated twins of the logs ([`crate::checks::BiasCorrection`]); `None` where no
+    /// correction was made.
+    pub uncorrected: Option<f64>,
 }
 
 impl ParameterEstimate {
@@ -115,6 +119,7 @@ impl ParameterEstimate {
             reason: None,
             experiment: None,
             statistical_error: std_error,
+            uncorrected: None,
         }
     }
 

@@ -156,3 +156,83 @@ fn the_fitted_file_keeps_determined_and_reason() {
     assert!(m4.get("determined").is_none() && m4.get("reason").is_none());
     assert!(m4.get("ci95").is_some() && m4.get("std_error").is_some());
 }
+
+#[test]
+fn the_twins_correct_the_methods_own_error_on_the_baseline() {
+    // Robot 4 of the baseline: the fit alone puts fs1, fs2 8-11 % low, ωs 15 % high and
+    // c 10 % low, many standard errors from the truth, and errs the same way on the log's
+    // simulated twins.
+    let e = generate(&class("baseline-synth"), 4, 1).unwrap();
+    let truth = scara_identify::evaluation::classes::true_values(&e.truth, &e.class.mismatch);
+    let report = identify(
+        std::slice::from_ref(&e.log),
+        None,
+        &RobotParams::default(),
+        &FitSettings::default(),
+        &|_, _| {},
+    )
+    .unwrap()
+    .report;
+    let checks = report.checks.as_ref().unwrap();
+    assert!(checks.widened_by_twin);
+    for name in ["fs1", "fs2", "ws", "c"] {
+        let p = report.parameter(name).unwrap();
+        let t = truth[p.parameter.index()].unwrap();
+        let raw = p.uncorrected.expect("corrected");
+        assert!(
+            (p.value - t).abs() < 0.6 * (raw - t).abs(),
+            "{name}: corrected {} against the fit's {raw}, true {t}",
+            p.value
+        );
+        assert!(
+            p.ci95.0 <= t && t <= p.ci95.1,
+            "{name}: {:?} misses {t}",
+            p.ci95
+        );
+    }
+    // The fitted file keeps both.
+    let text = fitted_toml(&fitted_params(&report)).unwrap();
+    let back: FittedParams = toml::from_str(&text).unwrap();
+    let fit = back.fit.as_ref().unwrap();
+    assert!(fit["fs1"].as_table().unwrap().get("uncorrected").is_some());
+    assert_eq!(
+        fit["checks"].as_table().unwrap().get("bias_corrected"),
+        Some(&toml::Value::Boolean(true))
+    );
+}
+
+#[test]
+fn a_drive_faster_than_its_log_is_taken_into_account() {
+    // NRC at 1 kHz logged at 500 Hz: each logged torque acted for one millisecond of its
+    // two. Taken as held for the whole sample period, the torque is half a millisecond
+    // late against the motion, which reads as viscous friction (fv1 +80 %).
+    let e = generate(&class("nrc-fast-500"), 0, 1).unwrap();
+    let truth = scara_identify::evaluation::classes::true_values(&e.truth, &e.class.mismatch);
+    let fv1 = |drive_period: Option<f64>| -> f64 {
+        let settings = FitSettings {
+            checks: None,
+            drive_period,
+            ..FitSettings::default()
+        };
+        identify(
+            std::slice::from_ref(&e.log),
+            None,
+            &RobotParams::default(),
+            &settings,
+            &|_, _| {},
+        )
+        .unwrap()
+        .report
+        .parameter("fv1")
+        .unwrap()
+        .value
+    };
+    let t = truth[scara_identify::Parameter::Fv1.index()].unwrap();
+    let held = (fv1(None) - t) / t;
+    let driven = (fv1(Some(1e-3)) - t) / t;
+    assert!(held > 0.3, "held over the sample period: {held:+.3}");
+    assert!(
+        driven.abs() < 0.05,
+        "held for the drive period: {driven:+.3}"
+    );
+}

@@ -37,7 +37,12 @@ fn shoot(
     let e = generate(class, robot, seed).unwrap();
     assert!(e.log.reference.is_none());
     let truth = true_values(&e.truth, &class.mismatch).map(|t| t.expect("no mismatch"));
-    let fit = FitSettings::default();
+    // The start as `scara identify --refine` has it: the separable fit before the checks
+    // (which run after the refinement, on its result).
+    let fit = FitSettings {
+        checks: None,
+        ..FitSettings::default()
+    };
     let logs = std::slice::from_ref(&e.log);
     let robot_params = RobotParams::default();
     let separable = identify(logs, None, &robot_params, &fit, &|_, _| {})

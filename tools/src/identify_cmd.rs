@@ -77,11 +77,13 @@ pub struct IdentifyArgs {
     /// `closed-loop` or `shooting`.
     #[arg(long, value_enum, default_value_t = RefineMethod::Auto, requires = "refine")]
     pub refine_method: RefineMethod,
-    /// With --refine by multiple shooting: the drive's control period (s), where it is
-    /// shorter than the log's sample period (a 1 kHz drive logged at 500 Hz): the torque
-    /// updates between logged samples are then interpolated linearly. Without it each
-    /// logged torque is held over its sample period.
-    #[arg(long, value_name = "SECONDS", requires = "refine")]
+    /// The drive's control period (s), where it is shorter than the log's sample period
+    /// (a 1 kHz drive logged at 500 Hz): the fit then takes each logged torque as held for
+    /// one control period (the motion at t_k answers to the torque half a control period
+    /// before), its twin drives at that period, and multiple shooting interpolates the
+    /// torque between logged samples. Without it each logged torque is taken as held over
+    /// its sample period.
+    #[arg(long, value_name = "SECONDS")]
     pub drive_period: Option<f64>,
     /// With --refine: the experiment's PID proportional gains (default: the paper's 120,95).
     #[arg(
@@ -261,6 +263,7 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
         torque_cutoff: args.torque_cutoff,
         refine,
         offset: args.offset,
+        drive_period: args.drive_period,
         shooting: (args.refine && !closed_loop).then(|| ShootingSettings {
             control_period: args.drive_period,
             ..ShootingSettings::default()

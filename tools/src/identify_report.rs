@@ -405,6 +405,11 @@ fn notes(p: &ParameterEstimate) -> Vec<String> {
     if p.relative_error() > 0.1 {
         note.push("poorly determined (> 10 %)".into());
     }
+    if let Some(raw) = p.uncorrected {
+        note.push(format!(
+            "corrected for the fit's error on simulated twins (fit: {raw:.5})"
+        ));
+    }
     if let Some(r) = &p.reason {
         note.push(format!("**not determined**: {r}"));
     }
@@ -435,6 +440,8 @@ mod tests {
         let n = notes(&p);
         assert!(n.iter().any(|n| n.contains("at a bound")), "{n:?}");
         assert!(n.iter().any(|n| n.contains("poorly determined")), "{n:?}");
+        p.uncorrected = Some(0.51);
+        assert!(notes(&p).iter().any(|n| n.contains("(fit: 0.51000)")));
         p.reason = Some("too little excitation".into());
         assert!(notes(&p)
             .iter()

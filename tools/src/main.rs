@@ -187,10 +187,8 @@ mod tests {
             period(&["--refine", "--drive-period", "1e-3"]),
             Ok(Some(1e-3))
         );
-        assert_eq!(
-            period(&["--drive-period", "1e-3"]),
-            Err(clap::error::ErrorKind::MissingRequiredArgument)
-        );
+        // The separable fit and its twin take it too.
+        assert_eq!(period(&["--drive-period", "1e-3"]), Ok(Some(1e-3)));
         // The method means nothing without --refine.
         let alone = Cli::try_parse_from([
             "scara",

@@ -37,7 +37,7 @@ use crate::error::IdentifyError;
 use crate::filter::{derivative, LowPass};
 use crate::fit::FitSettings;
 use crate::log::{ExperimentLog, LogOptions};
-use crate::params::{linear_constraints, linear_slot, Bound, Estimate, Parameter, Slot};
+use crate::params::{linear_constraints, linear_slot, Bound, Estimate, Parameter, Slot, NP};
 use crate::report::{FitReport, ParameterEstimate};
 
 pub use flags::{FlagKind, Thresholds};
@@ -50,6 +50,10 @@ pub struct CheckSettings {
     pub twin: bool,
     /// Fit the logs' halves separately (two more fits of half the length).
     pub halves: bool,
+    /// Correct the estimate for the method's own error, measured on a second twin
+    /// written at the estimate less the first twin's error (one more simulation and fit;
+    /// only where the twin is fitted by the report's own method).
+    pub correct_bias: bool,
     /// The rules' thresholds.
     pub thresholds: Thresholds,
     /// Seed of the twin's torque noise.
@@ -61,6 +65,7 @@ impl Default for CheckSettings {
         Self {
             twin: true,
             halves: true,
+            correct_bias: true,
             thresholds: Thresholds::default(),
             seed: 1,
         }
@@ -102,6 +107,70 @@ pub struct TwinCheck {
     pub rms: [f64; 2],
     /// Where the twin's residual lies.
     pub regimes: [RegimeShares; 2],
+    /// The second twin of the bias correction, if it ran: what it showed, or why it
+    /// could not run.
+    pub correction: Option<Result<BiasCorrection, String>>,
+}
+
+/// The bias correction (a parametric bootstrap iterated once): the first twin, written
+/// at the estimate `θ̂`, misses it by `b0`; the method's error depends on the parameters,
+/// and at `θ̂` it is not quite what it is at the truth, so a second twin is written at
+/// `θ1 = θ̂ − b0` (kept within the bounds), nearer the truth, and its error `b1` is the
+/// correction: `θ̂ − b1` is reported. Its standard error adds the second twin's noise (as
+/// large as the log's: `√2` times the statistical one) and the change between the two
+/// errors, `b1 − b0`, as the uncertainty of the correction itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BiasCorrection {
+    /// The values the second twin was written with, `θ1` (report order).
+    pub start: Vec<f64>,
+    /// The second twin's fit less `start`: the correction `b1`.
+    pub error: Vec<f64>,
+    /// Status of the second twin's fit.
+    pub status: String,
+}
+
+impl BiasCorrection {
+    /// The corrected values `θ̂ − b1`, within the bounds.
+    pub fn corrected(&self, values: &[f64]) -> [f64; NP] {
+        let v: Vec<f64> = values.iter().zip(&self.error).map(|(x, b)| x - b).collect();
+        within_bounds(&v)
+    }
+
+    /// The standard error of corrected parameter `k` whose statistical standard error
+    /// is `se`, given the first twin's error `b0`.
+    pub fn std_error(&self, k: usize, se: f64, b0: &[f64]) -> f64 {
+        let change = self.error[k] - b0[k];
+        (2.0 * se * se + change * change).sqrt()
+    }
+}
+
+/// Smallest value a mass or `ωs` is given by [`within_bounds`]: the model's parameters
+/// must be positive (its own limits are 1e-9 kg and 1e-6 rad/s).
+const POSITIVE_FLOOR: f64 = 1e-6;
+
+/// `values` (report order) moved onto the parameter table's bounds where they cross one:
+/// each parameter within its own limits (masses and `ωs` at least [`POSITIVE_FLOOR`]),
+/// then each `fs` at least its `fc`.
+pub fn within_bounds(values: &[f64]) -> [f64; NP] {
+    let mut v: [f64; NP] = std::array::from_fn(|k| values[k]);
+    for p in Parameter::ALL {
+        let k = p.index();
+        let (lo, hi) = p.spec().bound.limits();
+        let positive = matches!(p.spec().bound, Bound::Positive)
+            || matches!(p, Parameter::M1 | Parameter::M2 | Parameter::M4);
+        let lo = if positive { lo.max(POSITIVE_FLOOR) } else { lo };
+        v[k] = if v[k].is_nan() {
+            lo
+        } else {
+            v[k].clamp(lo, hi)
+        };
+    }
+    for p in Parameter::ALL {
+        if let Bound::AtLeast(other) = p.spec().bound {
+            v[p.index()] = v[p.index()].max(v[other.index()]);
+        }
+    }
+    v
 }
 
 /// What the halves showed.
@@ -200,6 +269,10 @@ impl Checks {
     }
 }
 
+/// Offset of the second twin's noise seed from the first's (so that the two twins' noise
+/// is independent).
+const CORRECTION_SEED: u64 = 0x5EED_0000;
+
 /// A method that fits logs: what the checks fit the twin and the halves with.
 pub type Method<'a> = &'a dyn Fn(&[ExperimentLog]) -> Result<FitReport, IdentifyError>;
 
@@ -293,36 +366,69 @@ pub fn check(
     let regimes = data.regime_shares(&report.estimate);
     let values: Vec<f64> = report.parameters.iter().map(|p| p.value).collect();
 
-    let twin = settings.twin.then(|| -> Result<TwinCheck, String> {
-        let twins = logs
-            .iter()
+    // The twins of every log for the robot `at`, with torque noise seeded from `seed`.
+    let twins_of = |at: &RobotParams, seed: u64| -> Result<Vec<ExperimentLog>, IdentifyError> {
+        logs.iter()
             .zip(&noise)
             .enumerate()
             .map(|(k, (log, n))| {
                 twin::twin_log(
                     log,
-                    &fitted,
+                    at,
                     n,
                     fit_settings.position_cutoff,
-                    settings.seed.wrapping_add(k as u64),
+                    fit_settings.drive_period,
+                    seed.wrapping_add(k as u64),
                 )
             })
-            .collect::<Result<Vec<_>, _>>()
+            .collect()
+    };
+    let twin = settings.twin.then(|| -> Result<TwinCheck, String> {
+        let twins = twins_of(&fitted, settings.seed)
             .map_err(|e| format!("the twin could not be simulated: {e}"))?;
         let fit = method(&twins).map_err(|e| format!("the twin could not be fitted: {e}"))?;
         let twin_data = Dataset::prepare(&twins, robot, fit_settings)
             .map_err(|e| format!("the twin could not be prepared: {e}"))?;
+        let error: Vec<f64> = fit
+            .parameters
+            .iter()
+            .zip(&values)
+            .map(|(p, v)| p.value - v)
+            .collect();
+        let correction = (settings.correct_bias && same_method).then(|| {
+            let start = within_bounds(
+                &values
+                    .iter()
+                    .zip(&error)
+                    .map(|(v, b)| v - b)
+                    .collect::<Vec<_>>(),
+            );
+            let mut at = Estimate::from_values(&start).apply(robot);
+            at.friction.gaussian = report.gaussian;
+            at.validate()
+                .map_err(|e| format!("the corrected estimate is not a robot: {e}"))?;
+            let twins = twins_of(&at, settings.seed.wrapping_add(CORRECTION_SEED))
+                .map_err(|e| format!("the second twin could not be simulated: {e}"))?;
+            let fit =
+                method(&twins).map_err(|e| format!("the second twin could not be fitted: {e}"))?;
+            Ok(BiasCorrection {
+                error: fit
+                    .parameters
+                    .iter()
+                    .zip(&start)
+                    .map(|(p, v)| p.value - v)
+                    .collect(),
+                start: start.to_vec(),
+                status: fit.status.name(),
+            })
+        });
         Ok(TwinCheck {
-            error: fit
-                .parameters
-                .iter()
-                .zip(&values)
-                .map(|(p, v)| p.value - v)
-                .collect(),
+            error,
             rms: twin_data.residual_rms(&fit.estimate),
             regimes: twin_data.regime_shares(&fit.estimate),
             status: fit.status.name(),
             estimate: fit.estimate,
+            correction,
         })
     });
     let method_error = |k: usize| -> f64 {
@@ -550,6 +656,24 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         Some(Ok(tw)) if checks.widened_by_twin => Some(&tw.error),
         _ => None,
     };
+    // The bias correction first, so that the bounds are tested at the corrected values.
+    let correction = match &checks.twin {
+        Some(Ok(TwinCheck {
+            correction: Some(Ok(c)),
+            ..
+        })) if checks.widened_by_twin => Some(c),
+        _ => None,
+    };
+    if let Some(c) = correction {
+        let values: Vec<f64> = report.parameters.iter().map(|p| p.value).collect();
+        let corrected = c.corrected(&values);
+        for (p, v) in report.parameters.iter_mut().zip(corrected) {
+            p.uncorrected = Some(p.value);
+            p.value = v;
+            p.widen_to(p.std_error);
+        }
+        report.estimate = Estimate::from_values(&corrected);
+    }
     let bounds: Vec<Option<(f64, f64, String)>> = (0..report.parameters.len())
         .map(|k| bound_slack(report, k))
         .collect();
@@ -563,9 +687,10 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         // Widened by the method's error on the twin, then by the scale factor of model
         // error; each widening that makes the interval too wide for the value is named
         // as the reason.
-        let twin_only = match twin_error.and_then(|e| e.get(k)) {
-            Some(e) => flags::widened(se, *e),
-            None => se,
+        let twin_only = match (correction, twin_error) {
+            (Some(c), Some(b0)) => c.std_error(k, se, b0),
+            (None, Some(b0)) => flags::widened(se, b0[k]),
+            _ => se,
         };
         let total = twin_only * checks.scale_factor;
         p.widen_to(total);
@@ -641,15 +766,24 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
             .any(|(kind, _)| *kind == FlagKind::Excitation);
         if let Some(e) = twin_error.and_then(|e| e.get(k)) {
             if !excitation && flags::too_uncertain(p.value, twin_only, t.relative_error) {
-                reasons.push((
-                    FlagKind::MethodError,
-                    format!(
+                let reason = match (correction, p.uncorrected) {
+                    (Some(c), Some(raw)) => format!(
+                        "method error: on simulated twins of this log the fit misses {} by \
+                         {} and then {} of its value; corrected for it, the standard error is \
+                         {} of the value",
+                        p.name,
+                        percent(flags::relative_error(raw, *e)),
+                        percent(flags::relative_error(raw, c.error[k])),
+                        percent(flags::relative_error(p.value, twin_only))
+                    ),
+                    _ => format!(
                         "method error: on a simulated twin of this log the fit misses {} by \
                          {} of its value",
                         p.name,
                         percent(flags::relative_error(p.value, *e))
                     ),
-                ));
+                };
+                reasons.push((FlagKind::MethodError, reason));
             }
         }
         if !excitation
@@ -702,5 +836,64 @@ fn percent(x: f64) -> String {
         format!("{:.0} %", 100.0 * x)
     } else {
         "∞".to_owned()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(p: Parameter) -> usize {
+        p.index()
+    }
+
+    #[test]
+    fn values_outside_the_bounds_are_moved_onto_them() {
+        let mut v = Estimate::of(&RobotParams::default()).values();
+        v[at(Parameter::M2)] = -5e-5;
+        v[at(Parameter::Ws)] = -0.02;
+        v[at(Parameter::L)] = 3.0;
+        v[at(Parameter::Fv1)] = -0.1;
+        v[at(Parameter::Fs1)] = v[at(Parameter::Fc1)] - 0.01;
+        v[at(Parameter::D)] = f64::NAN;
+        let inside = within_bounds(&v);
+        assert_eq!(inside[at(Parameter::M2)], POSITIVE_FLOOR);
+        assert_eq!(inside[at(Parameter::Ws)], POSITIVE_FLOOR);
+        assert_eq!(inside[at(Parameter::L)], crate::params::L_UPPER);
+        assert_eq!(inside[at(Parameter::Fv1)], 0.0);
+        assert_eq!(inside[at(Parameter::Fs1)], inside[at(Parameter::Fc1)]);
+        assert_eq!(inside[at(Parameter::D)], 0.0);
+        // A robot again.
+        let mut r = Estimate::from_values(&inside).apply(&RobotParams::default());
+        r.friction.gaussian = RobotParams::default().friction.gaussian;
+        r.validate().unwrap();
+        // Values inside are left alone.
+        let paper = Estimate::of(&RobotParams::default()).values();
+        assert_eq!(within_bounds(&paper), paper);
+    }
+
+    #[test]
+    fn the_correction_subtracts_the_second_twins_error_and_widens_by_the_change() {
+        let values = [1.0; NP];
+        let b0 = vec![0.1; NP];
+        let mut error = vec![0.05; NP];
+        error[3] = 0.5;
+        let c = BiasCorrection {
+            start: vec![0.9; NP],
+            error,
+            status: "converged".into(),
+        };
+        let corrected = c.corrected(&values);
+        assert!((corrected[0] - 0.95).abs() < 1e-15);
+        assert!((corrected[3] - 0.5).abs() < 1e-15);
+        // √(2 σ² + (b1 − b0)²)
+        assert!(
+            (c.std_error(0, 0.03, &b0) - (2.0 * 0.03f64.powi(2) + 0.05f64.powi(2)).sqrt()).abs()
+                < 1e-15
+        );
+        assert!(
+            (c.std_error(3, 0.03, &b0) - (2.0 * 0.03f64.powi(2) + 0.4f64.powi(2)).sqrt()).abs()
+                < 1e-15
+        );
     }
 }

@@ -91,19 +91,17 @@ pub fn encoder_step(q: &[f64]) -> Option<f64> {
 }
 
 /// `√(Σ h_k²)` for `h` the impulse response of the fit's torque preprocessing under
-/// `settings`: the half-sample zero-order-hold average where set, then the zero-phase
+/// `settings` for a log sampled every `dt` seconds: the zero-order-hold average where
+/// set ([`FitSettings::hold_weights`]), then the zero-phase
 /// parallel filter `torque_filter`. White torque noise of σ leaves `σ` times this.
-pub fn torque_chain_gain(torque_filter: &LowPass, settings: &FitSettings) -> f64 {
+pub fn torque_chain_gain(torque_filter: &LowPass, settings: &FitSettings, dt: f64) -> f64 {
     // Long enough that the response has died out well inside: 20 edge lengths.
     let n = 20 * torque_filter.edge_samples() + 1;
     let mid = n / 2;
     let mut x = vec![0.0; n];
-    if settings.zero_order_hold {
-        x[mid] = 0.5;
-        x[mid + 1] = 0.5;
-    } else {
-        x[mid] = 1.0;
-    }
+    let (w_prev, w_now) = settings.hold_weights(dt);
+    x[mid] = w_now;
+    x[mid + 1] = w_prev;
     let h = torque_filter.filtfilt(&x);
     h.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
@@ -125,7 +123,7 @@ pub fn noise_floor(
     let torque_filter = LowPass::butterworth(settings.filter_order, settings.torque_cutoff, rate)?;
     let position_filter =
         LowPass::butterworth(settings.filter_order, settings.position_cutoff, rate)?;
-    let torque_gain = torque_chain_gain(&torque_filter, settings);
+    let torque_gain = torque_chain_gain(&torque_filter, settings, 1.0 / rate);
     // Acceleration noise per unit of encoder step.
     let len = 20_000.max(8 * torque_filter.edge_samples());
     let mut rng = ChaCha8Rng::seed_from_u64(0x5ca7a);

@@ -49,9 +49,23 @@ struct LoggedPath {
 }
 
 impl Reference for LoggedPath {
+    /// Linear interpolation between the logged samples (the twin's drive may run
+    /// faster than the log).
     fn sample(&self, t: f64) -> ReferenceSample {
-        let k = ((t / self.dt).round().max(0.0) as usize).min(self.q[0].len() - 1);
-        let at = |v: &[Vec<f64>; 2]| Vector2::new(v[0][k], v[1][k]);
+        let last = self.q[0].len() - 1;
+        let f = (t / self.dt).max(0.0);
+        // A time within a rounding error of a sample is that sample.
+        let near = f.round();
+        let f = if (f - near).abs() < 1e-9 { near } else { f };
+        let k0 = (f.floor() as usize).min(last);
+        let k1 = (k0 + 1).min(last);
+        let w = (f - k0 as f64).clamp(0.0, 1.0);
+        let at = |v: &[Vec<f64>; 2]| {
+            Vector2::new(
+                (1.0 - w) * v[0][k0] + w * v[0][k1],
+                (1.0 - w) * v[1][k0] + w * v[1][k1],
+            )
+        };
         ReferenceSample {
             q: at(&self.q),
             dq: at(&self.dq),
@@ -65,12 +79,18 @@ impl Reference for LoggedPath {
 struct Replay<'a> {
     torque: &'a [Vec<f64>; 2],
     step: Option<f64>,
+    /// Control periods per log sample: the torque between two logged samples is
+    /// interpolated linearly.
+    per_sample: usize,
     k: usize,
 }
 
 impl Controller for Replay<'_> {
     fn torque(&self, x: &ControlInput) -> Vector2<f64> {
-        let k = self.k.min(self.torque[0].len() - 1);
+        let last = self.torque[0].len() - 1;
+        let k0 = (self.k / self.per_sample).min(last);
+        let k1 = (k0 + 1).min(last);
+        let frac = (self.k % self.per_sample) as f64 / self.per_sample as f64;
         let seen = |q: f64| match self.step {
             Some(s) => (q / s).round() * s,
             None => q,
@@ -78,7 +98,8 @@ impl Controller for Replay<'_> {
         Vector2::from_fn(|i, _| {
             let e = seen(x.q[i]) - x.reference.q[i];
             let de = x.dq[i] - x.reference.dq[i];
-            self.torque[i][k] - KP[i] * e - KD[i] * de
+            let t = &self.torque[i];
+            (1.0 - frac) * t[k0] + frac * t[k1] - KP[i] * e - KD[i] * de
         })
     }
 
@@ -91,14 +112,34 @@ impl Controller for Replay<'_> {
     }
 }
 
+/// The number of drive periods of `drive_period` (s) in a log sample of `dt` (s): 1 unless
+/// the drive is faster than the log by a whole factor.
+fn drive_steps_per_sample(dt: f64, drive_period: Option<f64>) -> usize {
+    match drive_period {
+        Some(h) if h < dt => {
+            let m = (dt / h).round();
+            if m >= 2.0 && (m * h - dt).abs() <= 1e-9 * dt {
+                m as usize
+            } else {
+                1
+            }
+        }
+        _ => 1,
+    }
+}
+
 /// The twin of `log` for the robot `fitted` (CAD geometry with the fitted values, and the
 /// fitted Gaussian form), with the log's `noise`; `cutoff` is the position filter's (Hz),
-/// `seed` that of the twin's torque noise. The twin is named after the log.
+/// `seed` that of the twin's torque noise. With a `drive_period` that divides the log's
+/// sample period, the twin's drive runs at it (the torque between logged samples
+/// interpolated) and the log records every few of its periods, as the experiment's did.
+/// The twin is named after the log.
 pub fn twin_log(
     log: &ExperimentLog,
     fitted: &RobotParams,
     noise: &LogNoise,
     cutoff: f64,
+    drive_period: Option<f64>,
     seed: u64,
 ) -> Result<ExperimentLog, IdentifyError> {
     let n = log.len();
@@ -111,9 +152,11 @@ pub fn twin_log(
     let path = LoggedPath { dt, q, dq, ddq };
     let torque = [smooth(&log.tau[0]), smooth(&log.tau[1])];
     let step = noise.counts().map(|c| std::f64::consts::TAU / c as f64);
+    let per_sample = drive_steps_per_sample(dt, drive_period);
     let mut controller = Replay {
         torque: &torque,
         step,
+        per_sample,
         k: 0,
     };
     let plant = Plant {
@@ -122,10 +165,11 @@ pub fn twin_log(
         payload: 0.0,
         ..Plant::default()
     };
-    let substeps = (dt / RK4_STEP).ceil().max(1.0);
+    let control_period = dt / per_sample as f64;
+    let substeps = (control_period / RK4_STEP).ceil().max(1.0);
     let steps = StepSettings {
-        control_period: dt,
-        substep: dt / substeps,
+        control_period,
+        substep: control_period / substeps,
     };
     let start = path.sample(0.0);
     let run = simulate(
@@ -149,7 +193,7 @@ pub fn twin_log(
         reference: None,
         reversals: [0, 0],
     };
-    for s in run.samples.iter().take(n) {
+    for s in run.samples.iter().step_by(per_sample).take(n) {
         for i in 0..2 {
             let q = match step {
                 Some(st) => (s.x[i] / st).round() * st,
@@ -188,7 +232,7 @@ mod tests {
         let log = synthesize(&settings, &standard_excitation(0), "t.csv").unwrap();
         let noise = LogNoise::of(&log);
         assert_eq!(noise.counts(), Some(1 << 17));
-        let twin = twin_log(&log, &demo_truth(), &noise, 25.0, 1).unwrap();
+        let twin = twin_log(&log, &demo_truth(), &noise, 25.0, None, 1).unwrap();
         assert_eq!(twin.len(), log.len());
         assert_eq!(twin.time, log.time);
         let rms = |a: &[f64], b: &[f64]| {

@@ -268,13 +268,10 @@ impl Dataset {
             let motion = Motion::new(velocity, dt, settings.accel_filter_tau, edge);
             // Known-inertia torque and mass columns, the held torque and the velocity,
             // all filtered in one pass of twelve lanes.
+            let (w_prev, w_now) = settings.hold_weights(dt);
             let held = |i: usize, k: usize| -> f64 {
                 let t = &log.tau[i];
-                if settings.zero_order_hold {
-                    0.5 * (t[k.saturating_sub(1)] + t[k])
-                } else {
-                    t[k]
-                }
+                w_prev * t[k.saturating_sub(1)] + w_now * t[k]
             };
             let raw = |k: usize| -> [f64; 12] {
                 let v = motion.velocity[k];

@@ -265,7 +265,7 @@ pub fn covers(p: &ParameterEstimate, truth: f64) -> bool {
 /// parallel filter): `σ √(Σ h_k²)`, `h` the impulse response of that linear chain.
 pub fn noise_floor(sigma: f64, rate: f64, settings: &FitSettings) -> Result<f64, IdentifyError> {
     let filter = LowPass::butterworth(settings.filter_order, settings.torque_cutoff, rate)?;
-    Ok(sigma * torque_chain_gain(&filter, settings))
+    Ok(sigma * torque_chain_gain(&filter, settings, 1.0 / rate))
 }
 
 /// Summarise the logs of one class and method: see the module documentation.

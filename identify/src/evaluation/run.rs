@@ -176,8 +176,14 @@ fn fit_outcome(
             );
         }
     };
+    // The drive's period, known to whoever ran the experiment (as the gains are to the
+    // closed-loop refinement): it matters where the log is slower than the drive.
+    let fit_settings = FitSettings {
+        drive_period: Some(control_period),
+        ..settings.fit.clone()
+    };
     let start = Instant::now();
-    let fitted = identify(logs, None, &robot, &settings.fit, &|_, _| {});
+    let fitted = identify(logs, None, &robot, &fit_settings, &|_, _| {});
     let separable_seconds = start.elapsed().as_secs_f64();
     let (report, data) = match fitted {
         Ok(Identification { report, data, .. }) => (report, data),
