@@ -3,7 +3,7 @@
 //! describe is found out, a log from one it does is not; a torque offset is fitted; the
 //! flags survive the fitted file.
 
-use scara_identify::checks::{CheckKind, CheckSettings, FlagKind};
+use scara_identify::checks::{CheckKind, CheckSettings, FlagKind, LongLog};
 use scara_identify::evaluation::{generate, standard_classes, ClassSpec};
 use scara_identify::{fitted_params, fitted_toml, identify, undetermined, FitReport, FitSettings};
 use scara_models::{FittedParams, RobotParams};
@@ -91,6 +91,63 @@ fn model_error_is_found_on_the_printed_form_and_not_on_the_baseline() {
 
     let right = fit("baseline-synth", 0, &settings);
     let checks = right.checks.as_ref().unwrap();
+    assert!(!checks.model_error(), "{:?}", checks.findings);
+    assert_eq!(checks.scale_factor, 1.0);
+}
+
+/// The fit of robot 0 of a class, with its log `seconds` long.
+fn fit_long(class_name: &str, seconds: f64, settings: &FitSettings) -> FitReport {
+    let mut spec = class(class_name);
+    spec.logging.duration = seconds;
+    let e = generate(&spec, 0, 1).unwrap();
+    identify(
+        std::slice::from_ref(&e.log),
+        None,
+        &RobotParams::default(),
+        settings,
+        &|_, _| {},
+    )
+    .unwrap()
+    .report
+}
+
+#[test]
+fn on_a_long_log_the_checks_run_on_segments_and_still_tell_model_error() {
+    // The 20 s logs counted as long above 2^14 samples: the twin written for four 5 s
+    // segments, each half fitted on two (as a 1,000 s log is checked in 16 s segments).
+    let settings = FitSettings {
+        checks: Some(CheckSettings {
+            long_log: Some(LongLog {
+                above: 1 << 14,
+                segment: 5_000,
+            }),
+            ..CheckSettings::default()
+        }),
+        ..FitSettings::default()
+    };
+    let wrong = fit_long("x-printed-form", 20.0, &settings);
+    let checks = wrong.checks.as_ref().unwrap();
+    let Some(Ok(twin)) = &checks.twin else {
+        panic!("no twin: {:?}", checks.twin)
+    };
+    assert_eq!(twin.segments, Some(4));
+    let Some(Ok(halves)) = &checks.halves else {
+        panic!("no halves: {:?}", checks.halves)
+    };
+    assert_eq!(halves.segments, Some(2));
+    assert!(
+        checks
+            .findings
+            .iter()
+            .any(|f| f.kind == CheckKind::Residual),
+        "{:?}",
+        checks.findings
+    );
+    assert!(checks.scale_factor > 1.0);
+
+    let right = fit_long("baseline-synth", 20.0, &settings);
+    let checks = right.checks.as_ref().unwrap();
+    assert!(matches!(&checks.twin, Some(Ok(t)) if t.segments == Some(4)));
     assert!(!checks.model_error(), "{:?}", checks.findings);
     assert_eq!(checks.scale_factor, 1.0);
 }

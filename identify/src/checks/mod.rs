@@ -27,6 +27,7 @@
 //! data), since the model then leaves out something the intervals cannot know of.
 
 pub mod flags;
+mod long;
 pub mod noise;
 pub mod twin;
 
@@ -36,11 +37,12 @@ use crate::dataset::{Dataset, RegimeShares};
 use crate::error::IdentifyError;
 use crate::filter::{derivative, LowPass};
 use crate::fit::FitSettings;
-use crate::log::{ExperimentLog, LogOptions};
+use crate::log::ExperimentLog;
 use crate::params::{linear_constraints, linear_slot, Bound, Estimate, Parameter, Slot};
 use crate::report::{FitReport, ParameterEstimate};
 
 pub use flags::{FlagKind, Thresholds};
+pub use long::LongLog;
 pub use noise::LogNoise;
 
 /// Which checks run, and their thresholds.
@@ -54,6 +56,8 @@ pub struct CheckSettings {
     pub thresholds: Thresholds,
     /// Seed of the twin's torque noise.
     pub seed: u64,
+    /// Check long logs on segments ([`LongLog`]); `None` checks every sample of any log.
+    pub long_log: Option<LongLog>,
 }
 
 impl Default for CheckSettings {
@@ -63,6 +67,7 @@ impl Default for CheckSettings {
             halves: true,
             thresholds: Thresholds::default(),
             seed: 1,
+            long_log: Some(LongLog::default()),
         }
     }
 }
@@ -84,6 +89,14 @@ impl CheckSettings {
                 "must be positive (the correlation at most 1)",
             ));
         }
+        if let Some(l) = &self.long_log {
+            if l.segment == 0 || l.segment > l.above {
+                return Err(IdentifyError::setting(
+                    "long log",
+                    "segments must be positive and no longer than the threshold",
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -96,8 +109,12 @@ pub struct TwinCheck {
     /// Its status.
     pub status: String,
     /// The twin's fit less the values it was written with, per parameter of the report
-    /// (report order): the method's own error on this log.
+    /// (report order): the method's own error on this log (on a long log, from the
+    /// segments' twin, as it would be on the whole log: [`LongLog`]).
     pub error: Vec<f64>,
+    /// Segments the twin was written for, on a long log ([`LongLog`]); `None`: the
+    /// whole logs.
+    pub segments: Option<usize>,
     /// Filtered-torque residual RMS per joint of the twin's fit on the twin (N·m).
     pub rms: [f64; 2],
     /// Where the twin's residual lies.
@@ -113,6 +130,9 @@ pub struct HalvesCheck {
     pub second: Vec<(f64, f64)>,
     /// z-score per parameter ([`flags::halves_z`]).
     pub z: Vec<f64>,
+    /// Segments of each half fitted, on a long log ([`LongLog`]); `None`: the whole
+    /// halves.
+    pub segments: Option<usize>,
 }
 
 /// Which check a finding of model error comes from.
@@ -291,14 +311,20 @@ pub fn check(
     }
     let rms = data.residual_rms(&report.estimate);
     let regimes = data.regime_shares(&report.estimate);
-    let values: Vec<f64> = report.parameters.iter().map(|p| p.value).collect();
 
     let twin = settings.twin.then(|| -> Result<TwinCheck, String> {
-        let twins = logs
+        // On a long log, the twin of evenly spaced segments of it.
+        let parts = long::twin_segments(logs, settings.long_log.as_ref());
+        let sources = parts.as_deref().unwrap_or(logs);
+        let twins = sources
             .iter()
-            .zip(&noise)
             .enumerate()
-            .map(|(k, (log, n))| {
+            .map(|(k, log)| {
+                // A segment's noise is its log's.
+                let n = match parts {
+                    Some(_) => &noise[logs.iter().position(|l| l.file == log.file).unwrap_or(0)],
+                    None => &noise[k],
+                };
                 twin::twin_log(
                     log,
                     &fitted,
@@ -316,9 +342,16 @@ pub fn check(
             error: fit
                 .parameters
                 .iter()
-                .zip(&values)
-                .map(|(p, v)| p.value - v)
+                .zip(&report.parameters)
+                .map(|(p, whole)| {
+                    let e = p.value - whole.value;
+                    match parts {
+                        Some(_) => long::whole_log_error(e, p.std_error, whole.std_error),
+                        None => e,
+                    }
+                })
                 .collect(),
+            segments: parts.as_ref().map(Vec::len),
             rms: twin_data.residual_rms(&fit.estimate),
             regimes: twin_data.regime_shares(&fit.estimate),
             status: fit.status.name(),
@@ -333,23 +366,11 @@ pub fn check(
     };
 
     let halves = settings.halves.then(|| -> Result<HalvesCheck, String> {
-        let options = LogOptions::default();
-        let split = |first: bool| -> Vec<ExperimentLog> {
-            logs.iter()
-                .map(|l| {
-                    let mid = l.len() / 2;
-                    let (range, which) = if first {
-                        (0..mid, "first")
-                    } else {
-                        (mid..l.len(), "second")
-                    };
-                    l.slice(range, &format!("{} ({which} half)", l.file), &options)
-                })
-                .collect()
-        };
-        let fit = |first: bool| -> Result<Vec<(f64, f64)>, String> {
-            let r =
-                method(&split(first)).map_err(|e| format!("a half could not be fitted: {e}"))?;
+        let mut segments = None;
+        let mut fit = |first: bool| -> Result<Vec<(f64, f64)>, String> {
+            let (half, parts) = long::halves(logs, settings.long_log.as_ref(), first);
+            segments = parts;
+            let r = method(&half).map_err(|e| format!("a half could not be fitted: {e}"))?;
             Ok(r.parameters
                 .iter()
                 .map(|p| (p.value, p.std_error))
@@ -362,7 +383,12 @@ pub fn check(
             .enumerate()
             .map(|(k, (a, b))| flags::halves_z(a.0, a.1, b.0, b.1, method_error(k)))
             .collect();
-        Ok(HalvesCheck { first, second, z })
+        Ok(HalvesCheck {
+            first,
+            second,
+            z,
+            segments,
+        })
     });
 
     let mut checks = Checks {
