@@ -150,6 +150,8 @@ struct Evaluated {
     linearisation: Option<lm::Linearisation>,
     /// Evaluations of the neighbours, as a forward-difference Jacobian counts them.
     neighbour_evaluations: usize,
+    /// The point and its linear solution, where the cost is finite.
+    base: Option<Solved>,
 }
 
 impl<'a> ProjectedProblem<'a> {
@@ -200,14 +202,7 @@ impl<'a> ProjectedProblem<'a> {
     }
 
     fn evaluate(&self, u: &[f64]) -> Evaluated {
-        let mut points = [decode(u); 1 + NN];
-        let mut steps = [0.0; NN];
-        for k in 0..NN {
-            steps[k] = Self::step(u, k);
-            let mut up = u.to_vec();
-            up[k] += steps[k];
-            points[1 + k] = decode(&up);
-        }
+        let (points, steps) = Self::points(u);
         // Short data keep the friction columns of this sweep for the next one.
         let mut table = self.data.tabulates(4 * (1 + NN)).then(Vec::new);
         let solved = self.solve_all(&points, table.as_mut());
@@ -216,10 +211,78 @@ impl<'a> ProjectedProblem<'a> {
                 cost: f64::INFINITY,
                 linearisation: None,
                 neighbour_evaluations: NN,
+                base: None,
             };
         };
+        let neighbours: [Option<Solved>; NN] = std::array::from_fn(|k| solved[1 + k]);
+        self.linearised(u, base, steps, neighbours, table.as_deref())
+    }
+
+    /// The step of each unknown at `u`, and the points of the base and its forward
+    /// neighbours.
+    fn points(u: &[f64]) -> ([NonlinearParams; 1 + NN], [f64; NN]) {
+        let mut points = [decode(u); 1 + NN];
+        let mut steps = [0.0; NN];
+        for k in 0..NN {
+            steps[k] = Self::step(u, k);
+            let mut up = u.to_vec();
+            up[k] += steps[k];
+            points[1 + k] = decode(&up);
+        }
+        (points, steps)
+    }
+
+    /// The cost at `u` alone, from its linear solution (a sweep of one point): on a
+    /// long log, where the solver's trial points are often not linearised (a rejected
+    /// step, the last one), and the neighbours cost four points more.
+    fn cost_only(&self, u: &[f64]) -> Evaluated {
+        let p = decode(u);
+        let s = self.data.solve_linear(&p);
+        let ok = s.failure.is_none();
+        Evaluated {
+            cost: if ok {
+                0.5 * s.rss / self.data.weighted_yy()
+            } else {
+                f64::INFINITY
+            },
+            linearisation: None,
+            neighbour_evaluations: NN,
+            base: ok.then_some((p, s.x)),
+        }
+    }
+
+    /// [`Self::evaluate`] at `u` whose linear solution `base` is known: the neighbours'
+    /// in one sweep, then the linearisation.
+    fn linearise(&self, u: &[f64], base: Option<Solved>) -> Evaluated {
+        let Some(base) = base else {
+            return self.evaluate(u);
+        };
+        let (points, steps) = Self::points(u);
+        let four: [NonlinearParams; NN] = std::array::from_fn(|k| points[1 + k]);
+        let solved = self.data.solve_linear_at::<NN, { 4 * NN }>(&four, None);
+        let neighbours: [Option<Solved>; NN] = std::array::from_fn(|k| {
+            solved[k]
+                .failure
+                .is_none()
+                .then_some((four[k], solved[k].x))
+        });
+        self.linearised(u, base, steps, neighbours, None)
+    }
+
+    /// The linearisation at `u` from the linear solutions at its base and neighbours
+    /// (`None` where the linear problem fails; the neighbour is then taken on the other
+    /// side), `table` the friction columns of the sweep that solved them, if kept.
+    fn linearised(
+        &self,
+        u: &[f64],
+        base: Solved,
+        steps: [f64; NN],
+        neighbours: [Option<Solved>; NN],
+        table: Option<&[[f64; 4 * (1 + NN)]]>,
+    ) -> Evaluated {
+        let solved = neighbours;
         let mut neighbour_evaluations = NN;
-        let columns: [Option<(Solved, f64)>; NN] = std::array::from_fn(|k| match solved[1 + k] {
+        let columns: [Option<(Solved, f64)>; NN] = std::array::from_fn(|k| match solved[k] {
             Some(s) => Some((s, steps[k])),
             None => {
                 // Step into the other side if the linear problem fails on this one.
@@ -236,7 +299,7 @@ impl<'a> ProjectedProblem<'a> {
             .iter()
             .zip(&steps)
             .all(|(c, h)| c.as_ref().is_none_or(|(_, step)| step == h));
-        let table = table.as_deref().filter(|_| forward);
+        let table = table.filter(|_| forward);
         let (cost, jtj, jtr) = self.data.projected_linearisation(&base, &columns, table);
         Evaluated {
             cost,
@@ -247,6 +310,7 @@ impl<'a> ProjectedProblem<'a> {
                 standard_errors: None,
             }),
             neighbour_evaluations,
+            base: Some(base),
         }
     }
 
@@ -263,7 +327,11 @@ impl Operator for ProjectedProblem<'_> {
 
     fn apply(&self, u: &Self::Param) -> Result<Self::Output, argmin::core::Error> {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
-        let e = self.evaluate(u);
+        let e = if self.data.chunked() {
+            self.cost_only(u)
+        } else {
+            self.evaluate(u)
+        };
         let cost = e.cost;
         let mut recent = self.recent.lock().expect("cache lock");
         if recent.len() >= 2 {
@@ -280,7 +348,9 @@ impl Jacobian for ProjectedProblem<'_> {
 
     fn jacobian(&self, u: &Self::Param) -> Result<Self::Jacobian, argmin::core::Error> {
         let e = match self.evaluated(u) {
-            Some(e) => e,
+            Some(e) if e.linearisation.is_some() || !e.cost.is_finite() => e,
+            // Evaluated for its cost alone (a long log): the neighbours now.
+            Some(e) => self.linearise(u, e.base),
             None => {
                 self.evaluations.fetch_add(1, Ordering::Relaxed);
                 self.evaluate(u)

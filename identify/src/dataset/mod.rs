@@ -24,6 +24,7 @@
 use std::cmp::Ordering;
 
 use nalgebra::Vector2;
+use scara_models::friction::FrictionSample;
 use scara_models::{GaussianForm, RobotParams, SignFunction};
 
 use crate::error::IdentifyError;
@@ -32,7 +33,7 @@ use crate::fit::FitSettings;
 use crate::log::ExperimentLog;
 use crate::params::{friction_slots, mass_slots, Estimate, NL};
 use crate::regressor::{MassRegressor, NonlinearParams};
-use crate::sweep::{Motion, Sums, Weights};
+use crate::sweep::{self, Motion, Sums, Weights};
 
 mod regimes;
 mod statistics;
@@ -429,44 +430,55 @@ impl Dataset {
     }
 
     /// `|measured − predicted|` filtered torque of joint `i` for estimate `e` at every
-    /// kept row (N·m).
-    fn absolute_residuals(&self, i: usize, e: &Estimate) -> Vec<f64> {
+    /// kept row (N·m), in consecutive parts: in parallel chunks where the data sweep so.
+    fn absolute_residuals(&self, i: usize, e: &Estimate) -> Vec<Vec<f64>> {
+        let points = std::slice::from_ref(&e.nonlinear);
+        if self.chunked() {
+            let set = sweep::PointSet::new(points);
+            let (form, sign) = (self.gaussian, self.sign);
+            let lanes = |m: &[[f64; 2]; 2]| -> [f64; 2] {
+                let sample = FrictionSample::new(form, sign, m[i][0], m[i][1]);
+                let mut out = [0.0; 2];
+                set.columns(&sample, |_, (c, s)| out = [c, s]);
+                out
+            };
+            return self.sweep_chunks(lanes, Vec::new, |out: &mut Vec<f64>, _, fixed, _, phi| {
+                out.push(fixed[i].residual(i, &e.linear, (phi[0], phi[1])).abs());
+            });
+        }
         let mut out = Vec::with_capacity(self.n);
-        self.sweep_joint::<2>(i, std::slice::from_ref(&e.nonlinear), |_, fixed, _, phi| {
+        self.sweep_joint::<2>(i, points, |_, fixed, _, phi| {
             out.push(fixed.residual(i, &e.linear, (phi[0], phi[1])).abs());
         });
-        out
+        vec![out]
     }
 
     /// Huber weights from the residuals of estimate `e`: 1 within `k` robust standard
     /// deviations (1.4826 × median absolute residual, per joint), `k σ/|r|` beyond.
     pub(crate) fn reweight(&mut self, e: &Estimate, k: f64) {
-        // The residuals do not depend on the weights: the old ones go first, and each
-        // joint's residuals are computed twice (for the median, then for the weights)
-        // rather than kept, so that no more than one residual vector is alive at once.
-        // Rows at rest weigh 0 and take no part in the robust scale.
+        // The residuals do not depend on the weights: the old ones go first. Each joint's
+        // residuals are computed once and give its median, then its weights, so that no
+        // more than one joint's are alive at once. Rows at rest weigh 0 and take no part
+        // in the robust scale.
         self.weights = None;
-        let limits = [0, 1].map(|i| {
-            let mut abs = self.absolute_residuals(i, e);
-            let mut rest = self.rest[i].iter().peekable();
-            let mut row = 0;
-            abs.retain(|_| {
-                let at_rest = rest.next_if(|&&r| r as usize == row).is_some();
-                row += 1;
-                !at_rest
-            });
-            if abs.is_empty() {
-                return 0.0;
-            }
-            let mid = abs.len() / 2;
-            let sigma = 1.4826 * *abs.select_nth_unstable_by(mid, f64::total_cmp).1;
-            k * sigma.max(1e-12)
-        });
         let weights = [0, 1].map(|i| {
-            let abs = self.absolute_residuals(i, e);
+            let residuals = self.absolute_residuals(i, e);
+            let all = || residuals.iter().flatten().copied().enumerate();
             let mut rest = self.rest[i].iter().peekable();
-            abs.iter()
-                .enumerate()
+            let mut abs: Vec<f64> = all()
+                .filter(|&(row, _)| rest.next_if(|&&r| r as usize == row).is_none())
+                .map(|(_, x)| x)
+                .collect();
+            let limit = if abs.is_empty() {
+                0.0
+            } else {
+                let mid = abs.len() / 2;
+                let sigma = 1.4826 * *abs.select_nth_unstable_by(mid, f64::total_cmp).1;
+                k * sigma.max(1e-12)
+            };
+            drop(abs);
+            let mut rest = self.rest[i].iter().peekable();
+            all()
                 .filter_map(|(row, x)| {
                     let at_rest = rest.next_if(|&&r| r as usize == row).is_some();
                     let row = u32::try_from(row).expect("fewer than 2^32 samples");
@@ -475,10 +487,10 @@ impl Dataset {
                     }
                     // As `if |r| ≤ limit { 1 } else { limit/|r| }`, NaN included.
                     (!matches!(
-                        x.partial_cmp(&limits[i]),
+                        x.partial_cmp(&limit),
                         Some(Ordering::Less | Ordering::Equal)
                     ))
-                    .then(|| (row, limits[i] / x))
+                    .then(|| (row, limit / x))
                 })
                 .collect()
         });

@@ -3,6 +3,7 @@
 //! correlations.
 
 use nalgebra::DMatrix;
+use scara_models::friction::FrictionSample;
 
 use super::Dataset;
 use crate::params::{
@@ -12,7 +13,7 @@ use crate::params::{
 use crate::regressor::NonlinearParams;
 use crate::report::ParameterEstimate;
 use crate::stats;
-use crate::sweep::Sums;
+use crate::sweep::{PointSet, Sums};
 
 impl Dataset {
     /// Condition number of the regressor (columns scaled to unit norm) at `p`.
@@ -74,18 +75,14 @@ impl Dataset {
             unreachable!("a kept row")
         };
         const PAIRS: usize = NP * (NP + 1) / 2;
-        // Rows joint 1 then joint 2, as a stored Jacobian's would be.
-        let mut hess = Sums::<PAIRS>::new(2 * self.n);
-        let mut scores = DMatrix::<f64>::zeros(NP, blocks.max(1));
         let x = &e.linear;
-        for i in 0..2 {
-            let [fc, fs, _] = friction_slots(i).map(|k| x[k]);
-            self.sweep_joint::<{ 2 * (1 + 2 * NN) }>(i, &points, |row, fixed, w, phi| {
-                let block = block_of(row);
-                // Weighted Jacobian √w ∂(predicted torque)/∂θ (= −∂r/∂θ; the sign cancels
-                // in H and S) in report order, and the weighted residual.
+        let coefficients = [0, 1].map(|i| friction_slots(i).map(|k| x[k]));
+        // One row of one joint: the weighted Jacobian √w ∂(predicted torque)/∂θ (= −∂r/∂θ;
+        // the sign cancels in H and S) in report order, and the weighted residual.
+        let row_terms =
+            |i: usize, fixed: &super::Fixed, w: f64, phi_at: &dyn Fn(usize) -> (f64, f64)| {
+                let [fc, fs, _] = coefficients[i];
                 let sw = w.sqrt();
-                let phi_at = |j: usize| (phi[2 * j], phi[2 * j + 1]);
                 let (c0, s0) = phi_at(0);
                 let mut jac = [0.0; NP];
                 for (k, p) in PARAMETERS.iter().enumerate() {
@@ -109,18 +106,83 @@ impl Dataset {
                 }
                 let r = fixed.residual(i, x, (c0, s0)) * sw;
                 let mut terms = [0.0; PAIRS];
+                let mut score = [0.0; NP];
                 let mut pair = 0;
                 for a in 0..NP {
                     for b in a..NP {
                         terms[pair] = jac[a] * jac[b];
                         pair += 1;
                     }
-                    scores[(a, block)] += jac[a] * r;
+                    score[a] = jac[a] * r;
                 }
-                hess.add(i * self.n + row, &terms);
-            });
-        }
-        let hess = hess.totals();
+                (terms, score)
+            };
+        let mut scores = DMatrix::<f64>::zeros(NP, blocks.max(1));
+        let hess: [f64; PAIRS] = if self.chunked() {
+            // A long log: joint by joint, a sweep of parallel chunks each, each chunk with
+            // its sums and its blocks' scores, added in row order.
+            struct Part {
+                hess: [f64; PAIRS],
+                scores: Vec<(usize, [f64; NP])>,
+            }
+            let set = PointSet::new(&points);
+            let (form, sign) = (self.gaussian, self.sign);
+            let mut parts = Vec::new();
+            for i in 0..2 {
+                let lanes = |m: &[[f64; 2]; 2]| -> [f64; 2 * (1 + 2 * NN)] {
+                    let mut out = [0.0; 2 * (1 + 2 * NN)];
+                    let sample = FrictionSample::new(form, sign, m[i][0], m[i][1]);
+                    set.columns(&sample, |j, (c, s)| {
+                        out[2 * j] = c;
+                        out[2 * j + 1] = s;
+                    });
+                    out
+                };
+                parts.extend(self.sweep_chunks(
+                    lanes,
+                    || Part {
+                        hess: [0.0; PAIRS],
+                        scores: Vec::new(),
+                    },
+                    |part: &mut Part, row, fixed, w, phi| {
+                        let block = block_of(row);
+                        if part.scores.last().is_none_or(|(b, _)| *b != block) {
+                            part.scores.push((block, [0.0; NP]));
+                        }
+                        let phi_at = |j: usize| (phi[2 * j], phi[2 * j + 1]);
+                        let (terms, score) = row_terms(i, &fixed[i], w[i], &phi_at);
+                        part.hess.iter_mut().zip(&terms).for_each(|(h, t)| *h += t);
+                        let last = &mut part.scores.last_mut().expect("just pushed").1;
+                        last.iter_mut().zip(&score).for_each(|(s, t)| *s += t);
+                    },
+                ));
+            }
+            let mut hess = [0.0; PAIRS];
+            for part in &parts {
+                hess.iter_mut().zip(&part.hess).for_each(|(h, t)| *h += t);
+                for (block, score) in &part.scores {
+                    for (a, v) in score.iter().enumerate() {
+                        scores[(a, *block)] += v;
+                    }
+                }
+            }
+            hess
+        } else {
+            // Rows joint 1 then joint 2, as a stored Jacobian's would be.
+            let mut hess = Sums::<PAIRS>::new(2 * self.n);
+            for i in 0..2 {
+                self.sweep_joint::<{ 2 * (1 + 2 * NN) }>(i, &points, |row, fixed, w, phi| {
+                    let block = block_of(row);
+                    let phi_at = |j: usize| (phi[2 * j], phi[2 * j + 1]);
+                    let (terms, score) = row_terms(i, fixed, w, &phi_at);
+                    for (a, v) in score.iter().enumerate() {
+                        scores[(a, block)] += v;
+                    }
+                    hess.add(i * self.n + row, &terms);
+                });
+            }
+            hess.totals()
+        };
         let mut h = DMatrix::<f64>::zeros(NP, NP);
         let mut pair = 0;
         for a in 0..NP {
