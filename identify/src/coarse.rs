@@ -28,15 +28,31 @@ pub(crate) fn segments(
     target: usize,
     min_len: usize,
 ) -> Option<Vec<ExperimentLog>> {
-    let total: usize = logs.iter().map(ExperimentLog::len).sum();
+    let lens: Vec<usize> = logs.iter().map(ExperimentLog::len).collect();
+    let ranges = segment_ranges(&lens, target, min_len)?;
+    Some(
+        ranges
+            .into_iter()
+            .map(|(l, range)| logs[l].segment(range))
+            .collect(),
+    )
+}
+
+/// The segments of [`segments`] for logs of `lens` samples: each as the index of its log
+/// and its samples there.
+pub(crate) fn segment_ranges(
+    lens: &[usize],
+    target: usize,
+    min_len: usize,
+) -> Option<Vec<(usize, std::ops::Range<usize>)>> {
+    let total: usize = lens.iter().sum();
     if total <= target || min_len == 0 {
         return None;
     }
     let count = target.div_ceil(min_len).max(1);
     let len = (target / count).max(min_len);
     let mut out = Vec::new();
-    for log in logs {
-        let n = log.len();
+    for (l, &n) in lens.iter().enumerate() {
         // This log's share of the segments, by length; at least one where it is long
         // enough to hold one.
         let k = ((count * n) as f64 / total as f64).round() as usize;
@@ -45,7 +61,7 @@ pub(crate) fn segments(
             // Segment j centred on the middle of the j-th of k equal parts of the log.
             let centre = (2 * j + 1) * n / (2 * k);
             let start = centre.saturating_sub(len / 2).min(n - len);
-            out.push(log.segment(start..start + len));
+            out.push((l, start..start + len));
         }
     }
     (!out.is_empty()).then_some(out)

@@ -13,7 +13,7 @@
 //! error shows beyond their noise, with the noise of the whole log's fit in its place
 //! ([`whole_log_error`]).
 
-use crate::coarse::segments;
+use crate::coarse::{segment_ranges, segments};
 use crate::log::{ExperimentLog, LogOptions};
 
 /// When and how the checks run on segments of long logs.
@@ -57,25 +57,43 @@ pub(crate) fn halves(
 ) -> (Vec<ExperimentLog>, Option<usize>) {
     let options = LogOptions::default();
     let total: usize = logs.iter().map(ExperimentLog::len).sum();
-    let long = long.filter(|l| total > l.above);
-    let halves: Vec<ExperimentLog> = logs
-        .iter()
-        .map(|l| {
-            let mid = l.len() / 2;
-            let (range, which) = if first {
-                (0..mid, "first")
-            } else {
-                (mid..l.len(), "second")
-            };
-            l.slice(range, &format!("{} ({which} half)", l.file), &options)
-        })
-        .collect();
-    match long.and_then(|l| segments(&halves, l.above / 2, l.segment)) {
-        Some(parts) => {
-            let n = parts.len();
+    // The samples of each log's half.
+    let half = |l: &ExperimentLog| {
+        let mid = l.len() / 2;
+        if first {
+            0..mid
+        } else {
+            mid..l.len()
+        }
+    };
+    let name = |l: &ExperimentLog| {
+        let which = if first { "first" } else { "second" };
+        format!("{} ({which} half)", l.file)
+    };
+    let lens: Vec<usize> = logs.iter().map(|l| half(l).len()).collect();
+    // On a long log, segments cut from the log directly (not from a copy of its half).
+    let ranges = long
+        .filter(|l| total > l.above)
+        .and_then(|l| segment_ranges(&lens, l.above / 2, l.segment));
+    match ranges {
+        Some(ranges) => {
+            let n = ranges.len();
+            let parts = ranges
+                .into_iter()
+                .map(|(k, r)| {
+                    let start = half(&logs[k]).start;
+                    let log = &logs[k];
+                    log.slice(start + r.start..start + r.end, &name(log), &options)
+                })
+                .collect();
             (parts, Some(n))
         }
-        None => (halves, None),
+        None => (
+            logs.iter()
+                .map(|l| l.slice(half(l), &name(l), &options))
+                .collect(),
+            None,
+        ),
     }
 }
 
