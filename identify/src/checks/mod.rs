@@ -27,6 +27,7 @@
 //! data), since the model then leaves out something the intervals cannot know of.
 
 pub mod flags;
+mod long;
 pub mod noise;
 pub mod twin;
 
@@ -36,11 +37,12 @@ use crate::dataset::{Dataset, RegimeShares};
 use crate::error::IdentifyError;
 use crate::filter::{derivative, LowPass};
 use crate::fit::FitSettings;
-use crate::log::{ExperimentLog, LogOptions};
+use crate::log::ExperimentLog;
 use crate::params::{linear_constraints, linear_slot, Bound, Estimate, Parameter, Slot, NP};
 use crate::report::{FitReport, ParameterEstimate};
 
 pub use flags::{FlagKind, Thresholds};
+pub use long::LongLog;
 pub use noise::LogNoise;
 
 /// Which checks run, and their thresholds.
@@ -58,6 +60,8 @@ pub struct CheckSettings {
     pub thresholds: Thresholds,
     /// Seed of the twin's torque noise.
     pub seed: u64,
+    /// Check long logs on segments ([`LongLog`]); `None` checks every sample of any log.
+    pub long_log: Option<LongLog>,
 }
 
 impl Default for CheckSettings {
@@ -68,6 +72,7 @@ impl Default for CheckSettings {
             correct_bias: true,
             thresholds: Thresholds::default(),
             seed: 1,
+            long_log: Some(LongLog::default()),
         }
     }
 }
@@ -89,6 +94,14 @@ impl CheckSettings {
                 "must be positive (the correlation at most 1)",
             ));
         }
+        if let Some(l) = &self.long_log {
+            if l.segment == 0 || l.segment > l.above {
+                return Err(IdentifyError::setting(
+                    "long log",
+                    "segments must be positive and no longer than the threshold",
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -101,8 +114,12 @@ pub struct TwinCheck {
     /// Its status.
     pub status: String,
     /// The twin's fit less the values it was written with, per parameter of the report
-    /// (report order): the method's own error on this log.
+    /// (report order): the method's own error on this log (on a long log, from the
+    /// segments' twin, as it would be on the whole log: [`LongLog`]).
     pub error: Vec<f64>,
+    /// Segments the twin was written for, on a long log ([`LongLog`]); `None`: the
+    /// whole logs.
+    pub segments: Option<usize>,
     /// Filtered-torque residual RMS per joint of the twin's fit on the twin (N·m).
     pub rms: [f64; 2],
     /// Where the twin's residual lies.
@@ -116,15 +133,19 @@ pub struct TwinCheck {
 /// at the estimate `θ̂`, misses it by `b0`; the method's error depends on the parameters,
 /// and at `θ̂` it is not quite what it is at the truth, so a second twin is written at
 /// `θ1 = θ̂ − b0` (kept within the bounds), nearer the truth, and its error `b1` is the
-/// correction: `θ̂ − b1` is reported. Its standard error adds the second twin's noise (as
-/// large as the log's: `√2` times the statistical one) and the change between the two
-/// errors, `b1 − b0`, as the uncertainty of the correction itself.
+/// correction: `θ̂ − b1` is reported. Its standard error adds the second twin's noise (its
+/// fit's statistical standard error) and the change between the two errors, `b1 − b0`, as
+/// the uncertainty of the correction itself.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BiasCorrection {
     /// The values the second twin was written with, `θ1` (report order).
     pub start: Vec<f64>,
     /// The second twin's fit less `start`: the correction `b1`.
     pub error: Vec<f64>,
+    /// The statistical standard error of the second twin's fit, per parameter: the noise
+    /// the correction carries (as large as the log's own where the twin is of the whole
+    /// log, larger where it is of segments of a long one).
+    pub twin_std_error: Vec<f64>,
     /// Status of the second twin's fit.
     pub status: String,
 }
@@ -137,10 +158,11 @@ impl BiasCorrection {
     }
 
     /// The standard error of corrected parameter `k` whose statistical standard error
-    /// is `se`, given the first twin's error `b0`.
+    /// is `se`, given the first twin's error `b0`: `√(σ² + σ_twin² + (b1 − b0)²)`.
     pub fn std_error(&self, k: usize, se: f64, b0: &[f64]) -> f64 {
         let change = self.error[k] - b0[k];
-        (2.0 * se * se + change * change).sqrt()
+        let twin = self.twin_std_error[k];
+        (se * se + twin * twin + change * change).sqrt()
     }
 }
 
@@ -182,6 +204,9 @@ pub struct HalvesCheck {
     pub second: Vec<(f64, f64)>,
     /// z-score per parameter ([`flags::halves_z`]).
     pub z: Vec<f64>,
+    /// Segments of each half fitted, on a long log ([`LongLog`]); `None`: the whole
+    /// halves.
+    pub segments: Option<usize>,
 }
 
 /// Which check a finding of model error comes from.
@@ -364,14 +389,27 @@ pub fn check(
     }
     let rms = data.residual_rms(&report.estimate);
     let regimes = data.regime_shares(&report.estimate);
-    let values: Vec<f64> = report.parameters.iter().map(|p| p.value).collect();
 
-    // The twins of every log for the robot `at`, with torque noise seeded from `seed`.
+    let values: Vec<f64> = report.parameters.iter().map(|p| p.value).collect();
+    // On a long log, the twins are of evenly spaced segments of it.
+    let parts = if settings.twin {
+        long::twin_segments(logs, settings.long_log.as_ref())
+    } else {
+        None
+    };
+    let sources = parts.as_deref().unwrap_or(logs);
+    // The twins of every log (or segment) for the robot `at`, with torque noise seeded
+    // from `seed`.
     let twins_of = |at: &RobotParams, seed: u64| -> Result<Vec<ExperimentLog>, IdentifyError> {
-        logs.iter()
-            .zip(&noise)
+        sources
+            .iter()
             .enumerate()
-            .map(|(k, (log, n))| {
+            .map(|(k, log)| {
+                // A segment's noise is its log's.
+                let n = match parts {
+                    Some(_) => &noise[logs.iter().position(|l| l.file == log.file).unwrap_or(0)],
+                    None => &noise[k],
+                };
                 twin::twin_log(
                     log,
                     at,
@@ -389,7 +427,7 @@ pub fn check(
         let fit = method(&twins).map_err(|e| format!("the twin could not be fitted: {e}"))?;
         let twin_data = Dataset::prepare(&twins, robot, fit_settings)
             .map_err(|e| format!("the twin could not be prepared: {e}"))?;
-        let error: Vec<f64> = fit
+        let raw: Vec<f64> = fit
             .parameters
             .iter()
             .zip(&values)
@@ -399,7 +437,7 @@ pub fn check(
             let start = within_bounds(
                 &values
                     .iter()
-                    .zip(&error)
+                    .zip(&raw)
                     .map(|(v, b)| v - b)
                     .collect::<Vec<_>>(),
             );
@@ -418,12 +456,24 @@ pub fn check(
                     .zip(&start)
                     .map(|(p, v)| p.value - v)
                     .collect(),
+                twin_std_error: fit.parameters.iter().map(|p| p.statistical_error).collect(),
                 start: start.to_vec(),
                 status: fit.status.name(),
             })
         });
         Ok(TwinCheck {
-            error,
+            // On segments, the twin's error less what the segments' own noise explains.
+            error: fit
+                .parameters
+                .iter()
+                .zip(&report.parameters)
+                .zip(&raw)
+                .map(|((p, whole), e)| match parts {
+                    Some(_) => long::whole_log_error(*e, p.std_error, whole.std_error),
+                    None => *e,
+                })
+                .collect(),
+            segments: parts.as_ref().map(Vec::len),
             rms: twin_data.residual_rms(&fit.estimate),
             regimes: twin_data.regime_shares(&fit.estimate),
             status: fit.status.name(),
@@ -439,23 +489,11 @@ pub fn check(
     };
 
     let halves = settings.halves.then(|| -> Result<HalvesCheck, String> {
-        let options = LogOptions::default();
-        let split = |first: bool| -> Vec<ExperimentLog> {
-            logs.iter()
-                .map(|l| {
-                    let mid = l.len() / 2;
-                    let (range, which) = if first {
-                        (0..mid, "first")
-                    } else {
-                        (mid..l.len(), "second")
-                    };
-                    l.slice(range, &format!("{} ({which} half)", l.file), &options)
-                })
-                .collect()
-        };
-        let fit = |first: bool| -> Result<Vec<(f64, f64)>, String> {
-            let r =
-                method(&split(first)).map_err(|e| format!("a half could not be fitted: {e}"))?;
+        let mut segments = None;
+        let mut fit = |first: bool| -> Result<Vec<(f64, f64)>, String> {
+            let (half, parts) = long::halves(logs, settings.long_log.as_ref(), first);
+            segments = parts;
+            let r = method(&half).map_err(|e| format!("a half could not be fitted: {e}"))?;
             Ok(r.parameters
                 .iter()
                 .map(|p| (p.value, p.std_error))
@@ -468,7 +506,12 @@ pub fn check(
             .enumerate()
             .map(|(k, (a, b))| flags::halves_z(a.0, a.1, b.0, b.1, method_error(k)))
             .collect();
-        Ok(HalvesCheck { first, second, z })
+        Ok(HalvesCheck {
+            first,
+            second,
+            z,
+            segments,
+        })
     });
 
     let mut checks = Checks {
@@ -881,6 +924,7 @@ mod tests {
         let c = BiasCorrection {
             start: vec![0.9; NP],
             error,
+            twin_std_error: vec![0.03; NP],
             status: "converged".into(),
         };
         let corrected = c.corrected(&values);
