@@ -211,7 +211,8 @@ impl FmuModel for ClosedLoopFmu {
     }
 
     fn check_state(&self, time: f64) -> Result<(), FmuModelError> {
-        self.plant.check_state(time)?;
+        // The plant's time is the loop's (checked below against the instance's).
+        self.plant.check_state(self.time())?;
         self.controller.check_state(time)?;
         // The reference's own copy of the time is the loop's (checked below), not the
         // instance's bits.
@@ -303,6 +304,8 @@ impl FmuModel for ClosedLoopFmu {
         self.controller.law = law;
         self.periods += n;
         self.reference.time = self.time();
+        // The plant's own time (what its state belongs to, checked on restore).
+        self.plant.time = self.time();
         Ok(())
     }
 }
