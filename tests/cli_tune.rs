@@ -2,6 +2,9 @@
 //! gains file is taken by `scara simulate` and `scara fmu`, that shards merged are the
 //! whole campaign byte for byte, and how they fail on bad input.
 
+mod common;
+use common::{assert_one_line_error, stderr};
+
 use std::fs;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -20,21 +23,7 @@ fn scara(args: &[&str], threads: Option<&str>) -> Output {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("scara-tune-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn assert_one_line_error(o: &Output, needle: &str) {
-    assert!(!o.status.success(), "expected failure, got success");
-    let err = stderr(o);
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err:?}");
-    assert!(err.contains(needle), "{needle:?} not in {err:?}");
+    common::scratch("tune", name)
 }
 
 fn s(p: &Path) -> &str {
