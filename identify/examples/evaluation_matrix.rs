@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use scara_identify::evaluation::{render, run_matrix, standard_classes, MatrixSettings};
-use scara_identify::IdentifyError;
+use scara_identify::{IdentifyError, ShootingSettings};
 
 fn bad(name: &str, reason: impl Into<String>) -> IdentifyError {
     IdentifyError::InvalidSetting {
@@ -84,7 +84,7 @@ fn main() -> Result<(), IdentifyError> {
             other => {
                 return Err(bad(
                     other,
-                    "unknown option (--robots, --classes, --seed, --threads, --out, --no-refine, --offset, --list)",
+                    "unknown option (--robots, --classes, --seed, --threads, --out, --no-refine, --no-shooting, --window, --offset, --list)",
                 ))
             }
         }
@@ -105,6 +105,13 @@ fn main() -> Result<(), IdentifyError> {
     }
     if !settings.refine {
         command += " --no-refine";
+    }
+    if settings.shooting.is_none() {
+        command += " --no-shooting";
+    } else if let Some(s) = &settings.shooting {
+        if s.window != ShootingSettings::default().window {
+            command += &format!(" --window {}", s.window);
+        }
     }
     if settings.fit.offset {
         command += " --offset";
