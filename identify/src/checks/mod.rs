@@ -31,7 +31,7 @@ mod long;
 pub mod noise;
 pub mod twin;
 
-use scara_models::{InertiaConstants, RobotParams};
+use scara_models::{GaussianForm, InertiaConstants, RobotParams};
 
 use crate::dataset::{Dataset, RegimeShares};
 use crate::error::IdentifyError;
@@ -353,11 +353,11 @@ fn inertias(logs: &[ExperimentLog], fitted: &RobotParams) -> [f64; 2] {
     [k.a + 2.0 * k.b * cos, k.delta]
 }
 
-/// The robot the report's estimate describes: `robot`'s geometry and CAD inertias with
-/// the fitted values and the fitted Gaussian form.
-fn fitted_robot(report: &FitReport, robot: &RobotParams) -> RobotParams {
-    let mut r = report.estimate.apply(robot);
-    r.friction.gaussian = report.gaussian;
+/// The robot `estimate` describes: `robot`'s geometry and CAD inertias with the
+/// estimate's values and the Gaussian form `gaussian`.
+fn robot_of(estimate: &Estimate, gaussian: GaussianForm, robot: &RobotParams) -> RobotParams {
+    let mut r = estimate.apply(robot);
+    r.friction.gaussian = gaussian;
     r
 }
 
@@ -378,7 +378,7 @@ pub fn check(
         same_method,
     } = refit;
     let t = &settings.thresholds;
-    let fitted = fitted_robot(report, robot);
+    let fitted = robot_of(&report.estimate, report.gaussian, robot);
     let noise: Vec<LogNoise> = logs.iter().map(LogNoise::of).collect();
     let inertia = inertias(logs, &fitted);
     let mut noise_floor = [0.0_f64; 2];
@@ -441,8 +441,7 @@ pub fn check(
                     .map(|(v, b)| v - b)
                     .collect::<Vec<_>>(),
             );
-            let mut at = Estimate::from_values(&start).apply(robot);
-            at.friction.gaussian = report.gaussian;
+            let at = robot_of(&Estimate::from_values(&start), report.gaussian, robot);
             at.validate()
                 .map_err(|e| format!("the corrected estimate is not a robot: {e}"))?;
             let twins = twins_of(&at, settings.seed.wrapping_add(CORRECTION_SEED))
