@@ -11,7 +11,8 @@
 //! refinement), `--no-shooting` (leave out multiple shooting), `--window S` (the shooting
 //! windows' length, s; default 0.25), `--offset` (fit a torque offset per joint,
 //! `FitSettings::offset`), `--twin-gain-scale G` and `--twin-feedforward F` (how the
-//! checks' twins drive their plant, `checks::TwinDrive`; defaults 1 and 1).
+//! checks' twins drive their plant, `checks::TwinDrive`; defaults 1 and 1),
+//! `--no-drive-spread` (leave out the third twin, `CheckSettings::drive_spread`).
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -57,6 +58,11 @@ fn main() -> Result<(), IdentifyError> {
                 }
                 c.drive.validate()?;
             }
+            "--no-drive-spread" => {
+                if let Some(c) = settings.fit.checks.as_mut() {
+                    c.drive_spread = None;
+                }
+            }
             "--no-shooting" => settings.shooting = None,
             "--window" => {
                 let w: f64 = parse("--window", args.next())?;
@@ -98,7 +104,7 @@ fn main() -> Result<(), IdentifyError> {
             other => {
                 return Err(bad(
                     other,
-                    "unknown option (--robots, --classes, --seed, --threads, --out, --no-refine, --no-shooting, --window, --offset, --twin-gain-scale, --twin-feedforward, --list)",
+                    "unknown option (--robots, --classes, --seed, --threads, --out, --no-refine, --no-shooting, --window, --offset, --twin-gain-scale, --twin-feedforward, --no-drive-spread, --list)",
                 ))
             }
         }
@@ -137,6 +143,9 @@ fn main() -> Result<(), IdentifyError> {
         }
         if c.drive.feedforward_cutoff != d.feedforward_cutoff {
             command += &format!(" --twin-feedforward {}", c.drive.feedforward_cutoff);
+        }
+        if c.drive_spread.is_none() {
+            command += " --no-drive-spread";
         }
     }
     if let Some(dir) = &out {

@@ -20,8 +20,8 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
              95 % intervals from the Jacobian at the optimum (batch-means sandwich covariance), \
              widened by the fit's own error on a simulated twin of the logs where the checks \
              ran ([fit.checks]), the values corrected for that error where bias_corrected \
-             (each parameter's uncorrected value beside it); a parameter the logs do not determine has determined = false \
-             and a reason"
+             (each parameter's uncorrected value beside it), and by drive_spread, the error of a \
+             twin driven by a softer loop less the twin's; a parameter the logs do not determine has determined = false and a reason"
                 .into(),
         ),
     );
@@ -249,6 +249,15 @@ fn checks_table(c: &Checks) -> Table {
             }
             Some(Err(why)) => {
                 t.insert("bias_correction".into(), Value::String(why.clone()));
+            }
+            None => {}
+        }
+        match &twin.drive_spread {
+            Some(Ok(spread)) => {
+                t.insert("drive_spread".into(), floats(spread));
+            }
+            Some(Err(why)) => {
+                t.insert("drive_spread".into(), Value::String(why.clone()));
             }
             None => {}
         }

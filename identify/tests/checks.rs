@@ -3,7 +3,7 @@
 //! describe is found out, a log from one it does is not; a torque offset is fitted; the
 //! flags survive the fitted file.
 
-use scara_identify::checks::{CheckKind, CheckSettings, FlagKind, LongLog};
+use scara_identify::checks::{CheckKind, CheckSettings, FlagKind, LongLog, TwinDrive};
 use scara_identify::evaluation::{generate, standard_classes, ClassSpec};
 use scara_identify::{fitted_params, fitted_toml, identify, undetermined, FitReport, FitSettings};
 use scara_models::{FittedParams, RobotParams};
@@ -292,4 +292,66 @@ fn a_drive_faster_than_its_log_is_taken_into_account() {
         driven.abs() < 0.05,
         "held for the drive period: {driven:+.3}"
     );
+}
+
+#[test]
+fn a_twin_driven_by_a_softer_loop_widens_what_the_loop_leaves_uncertain() {
+    // NRC robot 1, logged at 500 Hz: the twin driven as stiff as the paper's PID corrects
+    // fs1 for an error the NRC loop did not make (the corrected fs1 is 3.6 standard errors
+    // above the truth); the twin driven by a softer loop errs differently, and the
+    // difference widens the interval over the truth.
+    let e = generate(&class("nrc-fast-500"), 1, 1).unwrap();
+    let truth = scara_identify::evaluation::classes::true_values(&e.truth, &e.class.mismatch);
+    let run = |drive_spread| {
+        let settings = FitSettings {
+            drive_period: Some(1e-3),
+            checks: Some(CheckSettings {
+                drive_spread,
+                ..CheckSettings::default()
+            }),
+            ..FitSettings::default()
+        };
+        identify(
+            std::slice::from_ref(&e.log),
+            None,
+            &RobotParams::default(),
+            &settings,
+            &|_, _| {},
+        )
+        .unwrap()
+        .report
+    };
+    let t = truth[scara_identify::Parameter::Fs1.index()].unwrap();
+    let without = run(None);
+    let with = run(Some(TwinDrive::SOFT));
+    let (a, b) = (
+        without.parameter("fs1").unwrap(),
+        with.parameter("fs1").unwrap(),
+    );
+    // The same estimate, a wider interval: the one without misses the truth, the one with
+    // holds it.
+    assert_eq!(a.value, b.value);
+    assert!(!(a.ci95.0 <= t && t <= a.ci95.1), "{:?} holds {t}", a.ci95);
+    assert!(b.ci95.0 <= t && t <= b.ci95.1, "{:?} misses {t}", b.ci95);
+    let Some(Ok(twin)) = &with.checks.as_ref().unwrap().twin else {
+        panic!("no twin")
+    };
+    let k = with
+        .parameters
+        .iter()
+        .position(|p| p.name == "fs1")
+        .unwrap();
+    let spread = twin.spread(k);
+    assert!(
+        spread.abs() > a.std_error,
+        "spread {spread} against {}",
+        a.std_error
+    );
+    let expected = (a.std_error * a.std_error + spread * spread).sqrt();
+    assert!((b.std_error - expected).abs() < 1e-12 * expected);
+    // The fitted file names the spread.
+    let text = fitted_toml(&fitted_params(&with)).unwrap();
+    let back: FittedParams = toml::from_str(&text).unwrap();
+    let checks = back.fit.as_ref().unwrap()["checks"].as_table().unwrap();
+    assert!(checks.get("drive_spread").unwrap().as_array().is_some());
 }

@@ -9,7 +9,10 @@
 //!    encoder resolution ([`noise`]), and fitted by the same method. Where the fit of the
 //!    twin misses the parameters the twin was written with, the method errs on such a
 //!    log even when its model is right; each interval is widened by that error
-//!    ([`flags::widened`]). The twin's residual is the floor that the method's own
+//!    ([`flags::widened`]). A third twin, written as the first but driven by a softer
+//!    loop ([`CheckSettings::drive_spread`]), measures how much that error depends on the
+//!    loop that wrote the log, which the fit does not know; the difference widens the
+//!    intervals as well. The twin's residual is the floor that the method's own
 //!    inverse-dynamics error sets (beside the floor that the log's noise alone sets),
 //!    and its shares of the residual at rest and near reversals are the reference for
 //!    the log's.
@@ -65,6 +68,11 @@ pub struct CheckSettings {
     pub long_log: Option<LongLog>,
     /// How the twins drive their plant ([`TwinDrive`]).
     pub drive: TwinDrive,
+    /// A third twin, written at the estimate as the first is but driven so: its error
+    /// less the first twin's is how much the method's error on this log depends on the
+    /// loop that wrote it, which the fit does not know; it widens every interval the twin
+    /// widens (in quadrature). `None`: no third twin.
+    pub drive_spread: Option<TwinDrive>,
 }
 
 impl Default for CheckSettings {
@@ -77,6 +85,7 @@ impl Default for CheckSettings {
             seed: 1,
             long_log: Some(LongLog::default()),
             drive: TwinDrive::default(),
+            drive_spread: Some(TwinDrive::SOFT),
         }
     }
 }
@@ -99,6 +108,9 @@ impl CheckSettings {
             ));
         }
         self.drive.validate()?;
+        if let Some(d) = &self.drive_spread {
+            d.validate()?;
+        }
         if let Some(l) = &self.long_log {
             if l.segment == 0 || l.segment > l.above {
                 return Err(IdentifyError::setting(
@@ -132,6 +144,20 @@ pub struct TwinCheck {
     /// The second twin of the bias correction, if it ran: what it showed, or why it
     /// could not run.
     pub correction: Option<Result<BiasCorrection, String>>,
+    /// The third twin's error less this one's, per parameter (report order), if it ran
+    /// ([`CheckSettings::drive_spread`]): the uncertainty of the method's error that the
+    /// unknown loop leaves; or why it could not run.
+    pub drive_spread: Option<Result<Vec<f64>, String>>,
+}
+
+impl TwinCheck {
+    /// The drive spread of parameter `k`: 0 where the third twin did not run.
+    pub fn spread(&self, k: usize) -> f64 {
+        match &self.drive_spread {
+            Some(Ok(s)) => s.get(k).copied().unwrap_or(0.0),
+            _ => 0.0,
+        }
+    }
 }
 
 /// The bias correction (a parametric bootstrap iterated once): the first twin, written
@@ -405,7 +431,10 @@ pub fn check(
     let sources = parts.as_deref().unwrap_or(logs);
     // The twins of every log (or segment) for the robot `at`, with torque noise seeded
     // from `seed`.
-    let twins_of = |at: &RobotParams, seed: u64| -> Result<Vec<ExperimentLog>, IdentifyError> {
+    let twins_of = |at: &RobotParams,
+                    drive: &TwinDrive,
+                    seed: u64|
+     -> Result<Vec<ExperimentLog>, IdentifyError> {
         sources
             .iter()
             .enumerate()
@@ -421,14 +450,14 @@ pub fn check(
                     n,
                     fit_settings.position_cutoff,
                     fit_settings.drive_period,
-                    &settings.drive,
+                    drive,
                     seed.wrapping_add(k as u64),
                 )
             })
             .collect()
     };
     let twin = settings.twin.then(|| -> Result<TwinCheck, String> {
-        let twins = twins_of(&fitted, settings.seed)
+        let twins = twins_of(&fitted, &settings.drive, settings.seed)
             .map_err(|e| format!("the twin could not be simulated: {e}"))?;
         let fit = method(&twins).map_err(|e| format!("the twin could not be fitted: {e}"))?;
         let twin_data = Dataset::prepare(&twins, robot, fit_settings)
@@ -450,8 +479,12 @@ pub fn check(
             let at = robot_of(&Estimate::from_values(&start), report.gaussian, robot);
             at.validate()
                 .map_err(|e| format!("the corrected estimate is not a robot: {e}"))?;
-            let twins = twins_of(&at, settings.seed.wrapping_add(CORRECTION_SEED))
-                .map_err(|e| format!("the second twin could not be simulated: {e}"))?;
+            let twins = twins_of(
+                &at,
+                &settings.drive,
+                settings.seed.wrapping_add(CORRECTION_SEED),
+            )
+            .map_err(|e| format!("the second twin could not be simulated: {e}"))?;
             let fit =
                 method(&twins).map_err(|e| format!("the second twin could not be fitted: {e}"))?;
             Ok(BiasCorrection {
@@ -466,6 +499,23 @@ pub fn check(
                 status: fit.status.name(),
             })
         });
+        // The third twin has the first one's noise (the same seed), so that the difference
+        // of their errors is the drive's, not the noise's.
+        let drive_spread = settings.drive_spread.filter(|_| same_method).map(
+            |drive| -> Result<Vec<f64>, String> {
+                let twins = twins_of(&fitted, &drive, settings.seed)
+                    .map_err(|e| format!("the third twin could not be simulated: {e}"))?;
+                let fit = method(&twins)
+                    .map_err(|e| format!("the third twin could not be fitted: {e}"))?;
+                Ok(fit
+                    .parameters
+                    .iter()
+                    .zip(&values)
+                    .zip(&raw)
+                    .map(|((p, v), b0)| p.value - v - b0)
+                    .collect())
+            },
+        );
         Ok(TwinCheck {
             // On segments, the twin's error less what the segments' own noise explains.
             error: fit
@@ -484,6 +534,7 @@ pub fn check(
             status: fit.status.name(),
             estimate: fit.estimate,
             correction,
+            drive_spread,
         })
     });
     let method_error = |k: usize| -> f64 {
@@ -704,6 +755,10 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         Some(Ok(tw)) if checks.widened_by_twin => Some(&tw.error),
         _ => None,
     };
+    let spread = |k: usize| match &checks.twin {
+        Some(Ok(tw)) if checks.widened_by_twin => tw.spread(k),
+        _ => 0.0,
+    };
     // The bias correction first, so that the bounds are tested at the corrected values.
     let correction = match &checks.twin {
         Some(Ok(TwinCheck {
@@ -736,8 +791,8 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         // error; each widening that makes the interval too wide for the value is named
         // as the reason.
         let twin_only = match (correction, twin_error) {
-            (Some(c), Some(b0)) => c.std_error(k, se, b0),
-            (None, Some(b0)) => flags::widened(se, b0[k]),
+            (Some(c), Some(b0)) => flags::widened(c.std_error(k, se, b0), spread(k)),
+            (None, Some(b0)) => flags::widened(flags::widened(se, b0[k]), spread(k)),
             _ => se,
         };
         let total = twin_only * checks.scale_factor;
@@ -830,6 +885,15 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
                         p.name,
                         percent(flags::relative_error(p.value, *e))
                     ),
+                };
+                let reason = if spread(k) != 0.0 {
+                    format!(
+                        "{reason} (a twin driven by a softer loop errs by {} of the value more \
+                         or less: the loop that wrote the log matters)",
+                        percent(flags::relative_error(p.value, spread(k).abs()))
+                    )
+                } else {
+                    reason
                 };
                 reasons.push((FlagKind::MethodError, reason));
             }

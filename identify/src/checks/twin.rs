@@ -64,6 +64,17 @@ impl Default for TwinDrive {
 }
 
 impl TwinDrive {
+    /// A fifth of the paper PID's stiffness and the feedforward low-passed at four times
+    /// the position filter's cut-off: a twin that follows logs of softer and of
+    /// model-based loops better than the default does, and logs of the paper's PID worse
+    /// (identify/BENCHMARKS.md, "The twin's drive"). The checks drive a third twin so
+    /// ([`super::CheckSettings::drive_spread`]) to see how much the method's error on a
+    /// log depends on the loop that wrote it.
+    pub const SOFT: TwinDrive = TwinDrive {
+        gain_scale: 0.2,
+        feedforward_cutoff: 4.0,
+    };
+
     /// Check both factors.
     pub fn validate(&self) -> Result<(), IdentifyError> {
         if !(self.gain_scale.is_finite() && self.gain_scale > 0.0 && self.gain_scale <= 10.0) {
@@ -335,10 +346,7 @@ mod tests {
                 .fold(0.0_f64, f64::max)
         };
         let stiff = deviation(TwinDrive::default());
-        let soft = deviation(TwinDrive {
-            gain_scale: 0.2,
-            feedforward_cutoff: 4.0,
-        });
+        let soft = deviation(TwinDrive::SOFT);
         // A fifth of the stiffness lets the wrong robot stray further from the path.
         assert!(soft > 2.0 * stiff, "{soft} against {stiff}");
         for drive in [
