@@ -5,7 +5,9 @@
 
 use scara_identify::checks::{CheckKind, CheckSettings, FlagKind, LongLog, TwinDrive};
 use scara_identify::evaluation::{generate, standard_classes, ClassSpec};
-use scara_identify::{fitted_params, fitted_toml, identify, undetermined, FitReport, FitSettings};
+use scara_identify::{
+    fitted_params, fitted_toml, identify, undetermined, ExperimentLog, FitReport, FitSettings,
+};
 use scara_models::{FittedParams, RobotParams};
 
 fn class(name: &str) -> ClassSpec {
@@ -17,8 +19,13 @@ fn class(name: &str) -> ClassSpec {
 
 fn fit(class_name: &str, robot: usize, settings: &FitSettings) -> FitReport {
     let e = generate(&class(class_name), robot, 1).unwrap();
+    report_of(&e.log, settings)
+}
+
+/// The separable fit of `log` with `settings` and the paper's robot.
+fn report_of(log: &ExperimentLog, settings: &FitSettings) -> FitReport {
     identify(
-        std::slice::from_ref(&e.log),
+        std::slice::from_ref(log),
         None,
         &RobotParams::default(),
         settings,
@@ -88,11 +95,34 @@ fn model_error_is_found_on_the_printed_form_and_not_on_the_baseline() {
         checks.findings
     );
     assert!(checks.scale_factor > 1.0);
+    // The friction law's shape takes up what the model lacks: flagged for model error;
+    // the masses and Coulomb levels are not flagged for it.
+    let shapes = |p: &scara_identify::ParameterEstimate| {
+        p.reason
+            .as_deref()
+            .is_some_and(|r| r.contains("shapes the friction law"))
+    };
+    let mut by_shape = 0;
+    for name in ["fs1", "fs2", "fv1", "fv2", "ws", "d", "c", "l"] {
+        let p = wrong.parameter(name).unwrap();
+        let reason = p.reason.as_deref().unwrap_or("");
+        assert!(
+            !p.determined && FlagKind::of_reason(reason).contains(&FlagKind::ModelError),
+            "{name}: {reason}"
+        );
+        by_shape += usize::from(shapes(p));
+    }
+    // Those not flagged for model error by another rule already.
+    assert!(by_shape >= 2, "{by_shape}");
+    for name in ["m2", "m4", "fc1", "fc2"] {
+        assert!(!shapes(wrong.parameter(name).unwrap()), "{name}");
+    }
 
     let right = fit("baseline-synth", 0, &settings);
     let checks = right.checks.as_ref().unwrap();
     assert!(!checks.model_error(), "{:?}", checks.findings);
     assert_eq!(checks.scale_factor, 1.0);
+    assert!(right.parameters.iter().all(|p| !shapes(p)));
 }
 
 /// The fit of robot 0 of a class, with its log `seconds` long.
@@ -100,15 +130,7 @@ fn fit_long(class_name: &str, seconds: f64, settings: &FitSettings) -> FitReport
     let mut spec = class(class_name);
     spec.logging.duration = seconds;
     let e = generate(&spec, 0, 1).unwrap();
-    identify(
-        std::slice::from_ref(&e.log),
-        None,
-        &RobotParams::default(),
-        settings,
-        &|_, _| {},
-    )
-    .unwrap()
-    .report
+    report_of(&e.log, settings)
 }
 
 #[test]
@@ -160,15 +182,7 @@ fn the_offset_option_recovers_a_known_torque_offset() {
         checks: None,
         ..FitSettings::default()
     };
-    let report = identify(
-        std::slice::from_ref(&e.log),
-        None,
-        &RobotParams::default(),
-        &settings,
-        &|_, _| {},
-    )
-    .unwrap()
-    .report;
+    let report = report_of(&e.log, &settings);
     let o = report.offset.unwrap();
     assert!(o.converged, "{o:?}");
     eprintln!("offset {o:?}, true {:?}", e.offset);
@@ -221,15 +235,7 @@ fn the_twins_correct_the_methods_own_error_on_the_baseline() {
     // simulated twins.
     let e = generate(&class("baseline-synth"), 4, 1).unwrap();
     let truth = scara_identify::evaluation::classes::true_values(&e.truth, &e.class.mismatch);
-    let report = identify(
-        std::slice::from_ref(&e.log),
-        None,
-        &RobotParams::default(),
-        &FitSettings::default(),
-        &|_, _| {},
-    )
-    .unwrap()
-    .report;
+    let report = report_of(&e.log, &FitSettings::default());
     let checks = report.checks.as_ref().unwrap();
     assert!(checks.widened_by_twin);
     for name in ["fs1", "fs2", "ws", "c"] {
@@ -271,18 +277,7 @@ fn a_drive_faster_than_its_log_is_taken_into_account() {
             drive_period,
             ..FitSettings::default()
         };
-        identify(
-            std::slice::from_ref(&e.log),
-            None,
-            &RobotParams::default(),
-            &settings,
-            &|_, _| {},
-        )
-        .unwrap()
-        .report
-        .parameter("fv1")
-        .unwrap()
-        .value
+        report_of(&e.log, &settings).parameter("fv1").unwrap().value
     };
     let t = truth[scara_identify::Parameter::Fv1.index()].unwrap();
     let held = (fv1(None) - t) / t;
@@ -311,15 +306,7 @@ fn a_twin_driven_by_a_softer_loop_widens_what_the_loop_leaves_uncertain() {
             }),
             ..FitSettings::default()
         };
-        identify(
-            std::slice::from_ref(&e.log),
-            None,
-            &RobotParams::default(),
-            &settings,
-            &|_, _| {},
-        )
-        .unwrap()
-        .report
+        report_of(&e.log, &settings)
     };
     let t = truth[scara_identify::Parameter::Fs1.index()].unwrap();
     let without = run(None);

@@ -85,7 +85,9 @@ pub enum FlagKind {
     Correlation,
     /// The method's own error on the log's twin is too large for the value.
     MethodError,
-    /// The halves of the log disagree beyond their errors.
+    /// Model error: the halves of the log disagree beyond their errors, the interval
+    /// widened for the residual above the twin's is too wide for the value, or the
+    /// parameter shapes the friction law on a log whose residual is above the twin's.
     ModelError,
 }
 

@@ -22,7 +22,9 @@
 //!    rest and near reversals against the twin's ([`crate::dataset::RegimeShares`]), where
 //!    both have at least [`flags::CONCENTRATION_EVENTS`] dwells or reversals.
 //! 4. **The flag rules** ([`flags`]) on each parameter: at a bound, too little excitation,
-//!    a correlation near ±1, the method's error on the twin, disagreeing halves.
+//!    a correlation near ±1, the method's error on the twin, disagreeing halves; and, on a
+//!    log whose residual is above the twin's (3), the parameters of the friction law's
+//!    shape (`fs`, `fv`, `ωs`, `d`, `c`, `l`), which take up what the model lacks.
 //!
 //! Findings of model error (3, and 2 where any parameter disagrees) are stated in the
 //! report; a residual above the twin's by a factor `S` beyond the threshold widens every
@@ -785,6 +787,10 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         Some(Ok(h)) => Some(h),
         _ => None,
     };
+    let residual_finding = checks
+        .findings
+        .iter()
+        .any(|f| f.kind == CheckKind::Residual);
     for (k, p) in report.parameters.iter_mut().enumerate() {
         let se = p.statistical_error;
         // Widened by the method's error on the twin, then by the scale factor of model
@@ -926,6 +932,37 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
                     ),
                 ));
             }
+        }
+        // Where the residual is well above the twin's, the model leaves out something,
+        // and the friction law's shape (the only form the model assumes beyond rigid-body
+        // dynamics) takes it up: its parameters are then the fit's, not the robot's. The
+        // masses and the Coulomb levels keep their widened intervals.
+        let friction_shape = matches!(
+            p.parameter,
+            Parameter::Fs1
+                | Parameter::Fs2
+                | Parameter::Fv1
+                | Parameter::Fv2
+                | Parameter::Ws
+                | Parameter::D
+                | Parameter::C
+                | Parameter::L
+        );
+        if residual_finding
+            && friction_shape
+            && !reasons
+                .iter()
+                .any(|(kind, _)| *kind == FlagKind::ModelError)
+        {
+            reasons.push((
+                FlagKind::ModelError,
+                format!(
+                    "model error: the log's residual is {:.2} times what the fit leaves on its \
+                     simulated twin, and {} shapes the friction law, which takes up what the \
+                     model lacks: its value is the fit's, not the robot's",
+                    checks.scale_factor, p.name
+                ),
+            ));
         }
         for (kind, reason) in reasons {
             let experiment = suggested_experiment(p, kind, &checks.excitation);
