@@ -114,6 +114,16 @@ fn model_error_is_found_on_the_printed_form_and_not_on_the_baseline() {
     }
     // Those not flagged for model error by another rule already.
     assert!(by_shape >= 2, "{by_shape}");
+    // Here ωs went to nearly zero: the Stribeck peaks are not seen.
+    let ws = wrong.parameter("ws").unwrap().value;
+    assert!(
+        ws < scara_identify::checks::flags::STRIBECK_FLOOR,
+        "ωs = {ws}"
+    );
+    for name in ["fs1", "fs2"] {
+        let reason = wrong.parameter(name).unwrap().reason.clone().unwrap();
+        assert!(reason.contains("the Stribeck hump"), "{name}: {reason}");
+    }
     for name in ["m2", "m4", "fc1", "fc2"] {
         assert!(!shapes(wrong.parameter(name).unwrap()), "{name}");
     }
@@ -123,6 +133,12 @@ fn model_error_is_found_on_the_printed_form_and_not_on_the_baseline() {
     assert!(!checks.model_error(), "{:?}", checks.findings);
     assert_eq!(checks.scale_factor, 1.0);
     assert!(right.parameters.iter().all(|p| !shapes(p)));
+    // Nor the Stribeck rule: the baseline's ωs is near the truth.
+    assert!(right.parameters.iter().all(|p| !p
+        .reason
+        .as_deref()
+        .unwrap_or("")
+        .contains("the Stribeck hump")));
 }
 
 /// The fit of robot 0 of a class, with its log `seconds` long.

@@ -121,6 +121,12 @@ impl FlagKind {
     }
 }
 
+/// The smallest `ωs` (rad/s) whose Stribeck hump the fit can tell from the velocity
+/// sign: the sign's default smoothing width (`SignFunction`'s ε, 1e-3 rad/s). Where `ωs`
+/// falls below it, `fs − fc` acts only inside the sign's own ramp, on no sample the log
+/// resolves, and `fs` is not determined (the paper's ωs is 0.05 rad/s).
+pub const STRIBECK_FLOOR: f64 = 1e-3;
+
 /// Whether an estimate sits on its bound: its slack (distance from the bound, ≥ 0 where
 /// the bound holds) is at most `threshold` standard errors of the slack. A slack whose
 /// standard error is not finite or zero is compared with `1e-9` of `scale` instead.

@@ -787,6 +787,9 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         Some(Ok(h)) => Some(h),
         _ => None,
     };
+    // ωs gone to (nearly) zero: the Stribeck hump lies inside the velocity sign's own ramp.
+    let ws = report.parameter("ws").map_or(f64::NAN, |w| w.value);
+    let ws_at_floor = ws < flags::STRIBECK_FLOOR;
     let residual_finding = checks
         .findings
         .iter()
@@ -828,6 +831,20 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
                     ),
                 ));
             }
+        }
+        if ws_at_floor && matches!(p.parameter, Parameter::Fs1 | Parameter::Fs2) {
+            reasons.push((
+                FlagKind::AtBound,
+                format!(
+                    "at a bound: ωs = {:.1e} rad/s sits on its lower end, so the Stribeck hump \
+                     {} − fc lies within the velocity sign's own ramp ({:.0e} rad/s) and {} is \
+                     not seen",
+                    ws,
+                    p.name,
+                    flags::STRIBECK_FLOOR,
+                    p.name
+                ),
+            ));
         }
         if flags::too_uncertain(p.value, se, t.relative_error) {
             let accel = if matches!(p.parameter, Parameter::M1 | Parameter::M2 | Parameter::M4) {
