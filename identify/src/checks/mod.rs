@@ -24,7 +24,9 @@
 //! 4. **The flag rules** ([`flags`]) on each parameter: at a bound, too little excitation,
 //!    a correlation near ±1, the method's error on the twin, disagreeing halves; and, on a
 //!    log whose residual is above the twin's (3), the parameters of the friction law's
-//!    shape (`fs`, `fv`, `ωs`, `d`, `c`, `l`), which take up what the model lacks.
+//!    shape (`fs`, `fv`, `ωs`, `d`, `c`, `l`), which take up what the model lacks; and
+//!    `fs` where `ωs` fell below the velocity sign's width ([`flags::STRIBECK_FLOOR`]),
+//!    so that the Stribeck hump is on no sample.
 //!
 //! Findings of model error (3, and 2 where any parameter disagrees) are stated in the
 //! report; a residual above the twin's by a factor `S` beyond the threshold widens every
