@@ -391,21 +391,18 @@ fn checks_markdown(report: &FitReport) -> String {
         s += "\nEach interval is widened by the fit's own error on the twin, added in \
               quadrature to its standard error (the twin was written with the fitted values, so \
               the fit's error there is known).\n";
-        match c
-            .twin
-            .as_ref()
-            .and_then(|t| t.as_ref().ok())
-            .map(|t| &t.drive_spread)
-        {
-            Some(Some(Ok(_))) => {
-                s += "A third twin, driven by a softer loop than the paper's PID, measured how \
-                      much that error depends on the loop that wrote the log (unknown to the \
-                      fit); the difference is added in quadrature as well.\n";
+        if let Some(Ok(t)) = &c.twin {
+            match &t.drive_spread {
+                Some(Ok(_)) => {
+                    s += "A third twin, driven by a softer loop than the paper's PID, measured \
+                          how much that error depends on the loop that wrote the log (unknown to \
+                          the fit); the difference is added in quadrature as well.\n";
+                }
+                Some(Err(why)) => {
+                    let _ = writeln!(s, "No third twin: {why}.");
+                }
+                None => {}
             }
-            Some(Some(Err(why))) => {
-                let _ = writeln!(s, "No third twin: {why}.");
-            }
-            _ => {}
         }
     }
     s

@@ -460,18 +460,38 @@ pub fn check(
             })
             .collect()
     };
-    let twin = settings.twin.then(|| -> Result<TwinCheck, String> {
-        let twins = twins_of(&fitted, &settings.drive, settings.seed)
-            .map_err(|e| format!("the twin could not be simulated: {e}"))?;
-        let fit = method(&twins).map_err(|e| format!("the twin could not be fitted: {e}"))?;
-        let twin_data = Dataset::prepare(&twins, robot, fit_settings)
-            .map_err(|e| format!("the twin could not be prepared: {e}"))?;
-        let raw: Vec<f64> = fit
+    // The twins of every log at `at` driven by `drive` with noise from `seed`, their fit,
+    // and the fit's values less `at_values` (the method's error); `which` names the twin in
+    // the messages.
+    let fit_twin = |at: &RobotParams,
+                    at_values: &[f64],
+                    drive: &TwinDrive,
+                    seed: u64,
+                    which: &str|
+     -> Result<(Vec<ExperimentLog>, FitReport, Vec<f64>), String> {
+        let twins = twins_of(at, drive, seed)
+            .map_err(|e| format!("the {which} could not be simulated: {e}"))?;
+        let fit = method(&twins).map_err(|e| format!("the {which} could not be fitted: {e}"))?;
+        let error = fit
             .parameters
             .iter()
-            .zip(&values)
+            .zip(at_values)
             .map(|(p, v)| p.value - v)
             .collect();
+        Ok((twins, fit, error))
+    };
+    let twin = settings.twin.then(|| -> Result<TwinCheck, String> {
+        let (twins, fit, raw) = fit_twin(&fitted, &values, &settings.drive, settings.seed, "twin")?;
+        // The twin's residual figures, and its logs and data dropped before the next twins.
+        let (twin_rms, twin_regimes) = {
+            let twin_data = Dataset::prepare(&twins, robot, fit_settings)
+                .map_err(|e| format!("the twin could not be prepared: {e}"))?;
+            (
+                twin_data.residual_rms(&fit.estimate),
+                twin_data.regime_shares(&fit.estimate),
+            )
+        };
+        drop(twins);
         let correction = (settings.correct_bias && same_method).then(|| {
             let start = within_bounds(
                 &values
@@ -483,21 +503,15 @@ pub fn check(
             let at = robot_of(&Estimate::from_values(&start), report.gaussian, robot);
             at.validate()
                 .map_err(|e| format!("the corrected estimate is not a robot: {e}"))?;
-            let twins = twins_of(
+            let (_, fit, error) = fit_twin(
                 &at,
+                &start,
                 &settings.drive,
                 settings.seed.wrapping_add(CORRECTION_SEED),
-            )
-            .map_err(|e| format!("the second twin could not be simulated: {e}"))?;
-            let fit =
-                method(&twins).map_err(|e| format!("the second twin could not be fitted: {e}"))?;
+                "second twin",
+            )?;
             Ok(BiasCorrection {
-                error: fit
-                    .parameters
-                    .iter()
-                    .zip(&start)
-                    .map(|(p, v)| p.value - v)
-                    .collect(),
+                error,
                 twin_std_error: fit.parameters.iter().map(|p| p.statistical_error).collect(),
                 start: start.to_vec(),
                 status: fit.status.name(),
@@ -507,17 +521,9 @@ pub fn check(
         // of their errors is the drive's, not the noise's.
         let drive_spread = settings.drive_spread.filter(|_| same_method).map(
             |drive| -> Result<Vec<f64>, String> {
-                let twins = twins_of(&fitted, &drive, settings.seed)
-                    .map_err(|e| format!("the third twin could not be simulated: {e}"))?;
-                let fit = method(&twins)
-                    .map_err(|e| format!("the third twin could not be fitted: {e}"))?;
-                Ok(fit
-                    .parameters
-                    .iter()
-                    .zip(&values)
-                    .zip(&raw)
-                    .map(|((p, v), b0)| p.value - v - b0)
-                    .collect())
+                let (_, _, error) =
+                    fit_twin(&fitted, &values, &drive, settings.seed, "third twin")?;
+                Ok(error.iter().zip(&raw).map(|(e, b0)| e - b0).collect())
             },
         );
         Ok(TwinCheck {
@@ -533,8 +539,8 @@ pub fn check(
                 })
                 .collect(),
             segments: parts.as_ref().map(Vec::len),
-            rms: twin_data.residual_rms(&fit.estimate),
-            regimes: twin_data.regime_shares(&fit.estimate),
+            rms: twin_rms,
+            regimes: twin_regimes,
             status: fit.status.name(),
             estimate: fit.estimate,
             correction,
@@ -755,22 +761,15 @@ pub fn suggested_experiment(
 pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) {
     let t = &settings.thresholds;
     let names: Vec<&'static str> = report.parameters.iter().map(|p| p.name).collect();
-    let twin_error: Option<&Vec<f64>> = match &checks.twin {
-        Some(Ok(tw)) if checks.widened_by_twin => Some(&tw.error),
+    // The twin, where its errors are the report's own.
+    let twin = match &checks.twin {
+        Some(Ok(tw)) if checks.widened_by_twin => Some(tw),
         _ => None,
     };
-    let spread = |k: usize| match &checks.twin {
-        Some(Ok(tw)) if checks.widened_by_twin => tw.spread(k),
-        _ => 0.0,
-    };
+    let twin_error: Option<&Vec<f64>> = twin.map(|tw| &tw.error);
+    let spread = |k: usize| twin.map_or(0.0, |tw| tw.spread(k));
     // The bias correction first, so that the bounds are tested at the corrected values.
-    let correction = match &checks.twin {
-        Some(Ok(TwinCheck {
-            correction: Some(Ok(c)),
-            ..
-        })) if checks.widened_by_twin => Some(c),
-        _ => None,
-    };
+    let correction = twin.and_then(|tw| tw.correction.as_ref()?.as_ref().ok());
     if let Some(c) = correction {
         let values: Vec<f64> = report.parameters.iter().map(|p| p.value).collect();
         let corrected = c.corrected(&values);

@@ -210,16 +210,22 @@ pub fn twin_log(
     let dq = [derivative(&q[0], dt), derivative(&q[1], dt)];
     let ddq = [derivative(&dq[0], dt), derivative(&dq[1], dt)];
     let path = LoggedPath { dt, q, dq, ddq };
-    let torque = if drive.feedforward_cutoff == 1.0 {
-        [smooth(&log.tau[0]), smooth(&log.tau[1])]
+    // The feedforward's low-pass: the position filter, or a wider one.
+    let wide;
+    let feedforward = if drive.feedforward_cutoff == 1.0 {
+        &filter
     } else {
-        let wide = LowPass::butterworth(
+        wide = LowPass::butterworth(
             4,
             (cutoff * drive.feedforward_cutoff).min(0.45 / dt),
             1.0 / dt,
         )?;
-        [wide.filtfilt(&log.tau[0]), wide.filtfilt(&log.tau[1])]
+        &wide
     };
+    let torque = [
+        feedforward.filtfilt(&log.tau[0]),
+        feedforward.filtfilt(&log.tau[1]),
+    ];
     let step = noise.counts().map(|c| std::f64::consts::TAU / c as f64);
     let per_sample = drive_steps_per_sample(dt, drive_period);
     let mut controller = Replay {
