@@ -124,6 +124,20 @@ fn model_error_is_found_on_the_printed_form_and_not_on_the_baseline() {
         let reason = wrong.parameter(name).unwrap().reason.clone().unwrap();
         assert!(reason.contains("the Stribeck hump"), "{name}: {reason}");
     }
+    // And with it the reversal Gaussian, whose width is ωs times d and c: the whole friction
+    // law is a step at rest, its levels fitted to it; the masses are not flagged for it.
+    let collapsed = |p: &scara_identify::ParameterEstimate| {
+        p.reason
+            .as_deref()
+            .is_some_and(|r| r.contains("the friction law is a step at rest"))
+    };
+    for name in ["fc1", "fc2", "fv1", "fv2", "ws", "d", "c", "l"] {
+        let p = wrong.parameter(name).unwrap();
+        assert!(!p.determined && collapsed(p), "{name}: {:?}", p.reason);
+    }
+    for name in ["m1", "m2", "m4"] {
+        assert!(!collapsed(wrong.parameter(name).unwrap()), "{name}");
+    }
     for name in ["m2", "m4", "fc1", "fc2"] {
         assert!(!shapes(wrong.parameter(name).unwrap()), "{name}");
     }
@@ -139,6 +153,39 @@ fn model_error_is_found_on_the_printed_form_and_not_on_the_baseline() {
         .as_deref()
         .unwrap_or("")
         .contains("the Stribeck hump")));
+}
+
+#[test]
+fn a_friction_level_on_its_bound_flags_the_shape_of_the_law_it_sits_in() {
+    // A soft loop on a gentle path: the fit puts joint 2's Coulomb level on 0 (the truth
+    // is 0.41 N·m) and the viscous level takes it up.
+    let report = fit("pid-soft-gentle", 3, &rules_only());
+    let fc2 = report.parameter("fc2").unwrap();
+    assert!(fc2.at_bound, "fc2 = {} ± {}", fc2.value, fc2.std_error);
+    let against = |p: &scara_identify::ParameterEstimate| {
+        p.reason
+            .as_deref()
+            .is_some_and(|r| r.contains("fitted against fc2 ≥ 0"))
+    };
+    for name in ["fs1", "fs2", "fv1", "fv2", "ws", "d", "c", "l"] {
+        let p = report.parameter(name).unwrap();
+        let reason = p.reason.as_deref().unwrap_or("");
+        assert!(
+            !p.determined && against(p) && FlagKind::of_reason(reason).contains(&FlagKind::AtBound),
+            "{name}: {reason}"
+        );
+    }
+    // The masses and joint 1's Coulomb level keep what the other rules say of them.
+    for name in ["m1", "m2", "m4", "fc1", "fc2"] {
+        assert!(!against(report.parameter(name).unwrap()), "{name}");
+    }
+    // Where no level sits on its bound, the rule is silent.
+    let free = fit("baseline-synth", 0, &rules_only());
+    assert!(free.parameters.iter().all(|p| !p
+        .reason
+        .as_deref()
+        .unwrap_or("")
+        .contains("the friction law is fitted against")));
 }
 
 /// The fit of robot 0 of a class, with its log `seconds` long.

@@ -24,9 +24,13 @@
 //! 4. **The flag rules** ([`flags`]) on each parameter: at a bound, too little excitation,
 //!    a correlation near ±1, the method's error on the twin, disagreeing halves; and, on a
 //!    log whose residual is above the twin's (3), the parameters of the friction law's
-//!    shape (`fs`, `fv`, `ωs`, `d`, `c`, `l`), which take up what the model lacks; and
-//!    `fs` where `ωs` fell below the velocity sign's width ([`flags::STRIBECK_FLOOR`]),
-//!    so that the Stribeck hump is on no sample.
+//!    shape (`fs`, `fv`, `ωs`, `d`, `c`, `l`), which take up what the model lacks; `fs`
+//!    where `ωs` fell below the velocity sign's width ([`flags::STRIBECK_FLOOR`]), so that
+//!    the Stribeck hump is on no sample, and with it every friction parameter (the
+//!    reversal Gaussian's width is `ωs` times `d` and `c`: the law is then a step at rest,
+//!    its levels fitted to it); and the friction law's shape where one of its levels
+//!    (`fc`, `fv ≥ 0`, `fs ≥ fc`) sits on its bound, so that the fit is constrained there
+//!    and the curvature behind the other intervals is not that of the data's optimum.
 //!
 //! Findings of model error (3, and 2 where any parameter disagrees) are stated in the
 //! report; a residual above the twin's by a factor `S` beyond the threshold widens every
@@ -795,8 +799,34 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         .findings
         .iter()
         .any(|f| f.kind == CheckKind::Residual);
+    // The friction levels on their bounds (`fc, fv ≥ 0`, `fs ≥ fc`), with the bound's
+    // words: the friction law is then fitted in a corner of its parameters.
+    let cornered: Vec<(&'static str, String)> = report
+        .parameters
+        .iter()
+        .zip(&bounds)
+        .filter(|(p, _)| friction_level(p.parameter))
+        .filter_map(|(p, b)| {
+            let (slack, slack_se, words) = b.as_ref()?;
+            flags::at_bound(*slack, *slack_se, p.value.abs().max(1.0), t.bound)
+                .then(|| (p.name, words.clone()))
+        })
+        .collect();
     for (k, p) in report.parameters.iter_mut().enumerate() {
         let se = p.statistical_error;
+        // The parameters of the friction law's shape: all but the masses and the Coulomb
+        // levels.
+        let friction_shape = matches!(
+            p.parameter,
+            Parameter::Fs1
+                | Parameter::Fs2
+                | Parameter::Fv1
+                | Parameter::Fv2
+                | Parameter::Ws
+                | Parameter::D
+                | Parameter::C
+                | Parameter::L
+        );
         // Widened by the method's error on the twin, then by the scale factor of model
         // error; each widening that makes the interval too wide for the value is named
         // as the reason.
@@ -846,6 +876,37 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
                     p.name
                 ),
             ));
+        } else if ws_at_floor && (friction_shape || friction_level(p.parameter)) {
+            // The reversal Gaussian's width is ωs (d|a| + c a sgn v): it collapses with the
+            // Stribeck hump, and the levels beside them take up what the two would.
+            reasons.push((
+                FlagKind::AtBound,
+                format!(
+                    "at a bound: ωs = {:.1e} rad/s sits on its lower end, so the Stribeck hump \
+                     and the reversal Gaussian (of width ωs (d|a| + c a sgn v)) lie within the \
+                     velocity sign's own ramp ({:.0e} rad/s): the friction law is a step at \
+                     rest that the log's velocities do not resolve, and {} is fitted to it",
+                    ws,
+                    flags::STRIBECK_FLOOR,
+                    p.name
+                ),
+            ));
+        } else if friction_shape {
+            // A friction level on its bound: the data would move it past the bound, so the
+            // fit is constrained there, and the curvature behind the intervals of the
+            // parameters shaping the law with it is not the data's optimum's.
+            if let Some((name, words)) = cornered.iter().find(|(name, _)| *name != p.name) {
+                reasons.push((
+                    FlagKind::AtBound,
+                    format!(
+                        "at a bound: the friction law is fitted against {words} ({name} sits \
+                         on it), so {} belongs to a law the log would move past that bound, \
+                         and its interval, from the curvature at a constrained point, does \
+                         not hold",
+                        p.name
+                    ),
+                ));
+            }
         }
         if flags::too_uncertain(p.value, se, t.relative_error) {
             let accel = if matches!(p.parameter, Parameter::M1 | Parameter::M2 | Parameter::M4) {
@@ -955,17 +1016,6 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         // and the friction law's shape (the only form the model assumes beyond rigid-body
         // dynamics) takes it up: its parameters are then the fit's, not the robot's. The
         // masses and the Coulomb levels keep their widened intervals.
-        let friction_shape = matches!(
-            p.parameter,
-            Parameter::Fs1
-                | Parameter::Fs2
-                | Parameter::Fv1
-                | Parameter::Fv2
-                | Parameter::Ws
-                | Parameter::D
-                | Parameter::C
-                | Parameter::L
-        );
         if residual_finding
             && friction_shape
             && !reasons
@@ -988,6 +1038,19 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         }
     }
     report.checks = Some(checks.clone());
+}
+
+/// Whether `p` is a friction level, bounded by 0 or by another level: `fc`, `fs`, `fv`.
+fn friction_level(p: Parameter) -> bool {
+    matches!(
+        p,
+        Parameter::Fc1
+            | Parameter::Fc2
+            | Parameter::Fs1
+            | Parameter::Fs2
+            | Parameter::Fv1
+            | Parameter::Fv2
+    )
 }
 
 /// The slot of the parameter called `names[j]`.
