@@ -31,7 +31,7 @@ fn peak_rss_mb() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
-fn fit(path: &Path, reference: bool) {
+fn fit(path: &Path, reference: bool, checks: bool) {
     let start = Instant::now();
     // As `scara identify` reads a log it will not refine: without the reference columns,
     // unless asked.
@@ -51,10 +51,17 @@ fn fit(path: &Path, reference: bool) {
         // The fit alone, as the scale figures in BENCHMARKS.md were measured: the checks
         // (a simulated twin and three more fits) are not part of them.
         &FitSettings {
-            checks: None,
+            checks: if checks {
+                FitSettings::default().checks
+            } else {
+                None
+            },
             ..FitSettings::default()
         },
-        &|stage, _| {
+        &|stage, f| {
+            if std::env::var_os("SCALE_TRACE").is_some() {
+                println!("    {:.3} {stage} {f:.2}", start.elapsed().as_secs_f64());
+            }
             let mut last = stages.lock().expect("stage lock");
             if last.as_ref().is_none_or(|(s, _)| s != stage) {
                 if let Some((s, t)) = last.take() {
@@ -90,7 +97,11 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if let [flag, file, rest @ ..] = args.as_slice() {
         if flag == "--fit" {
-            fit(Path::new(file), rest.iter().any(|a| a == "--reference"));
+            fit(
+                Path::new(file),
+                rest.iter().any(|a| a == "--reference"),
+                rest.iter().any(|a| a == "--checks"),
+            );
             return;
         }
     }

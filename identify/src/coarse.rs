@@ -10,10 +10,13 @@
 //! every sample: the segments only choose where the full search starts. Logs shorter than
 //! that are fitted as before.
 
+use std::sync::atomic::AtomicUsize;
+
 use crate::error::IdentifyError;
-use crate::fit::{fit_with_progress, FitSettings, Progress};
+use crate::fit::{FitSettings, Progress};
 use crate::log::ExperimentLog;
-use crate::report::FitReport;
+use crate::regressor::NonlinearParams;
+use crate::search::{multi_start, SearchRun};
 use crate::Dataset;
 use scara_models::RobotParams;
 
@@ -67,15 +70,26 @@ pub(crate) fn segment_ranges(
     (!out.is_empty()).then_some(out)
 }
 
-/// The separable fit of evenly spaced segments of `logs` (see the module documentation),
-/// whose estimate is where the search over all samples should start; `None` where the
-/// logs are short enough to search as they are.
+/// Where the search over all samples starts, as the segments' search found it.
+pub(crate) struct CoarseStart {
+    /// The segments' estimate of the nonlinear parameters (in the `c ≥ d` convention).
+    pub start: NonlinearParams,
+    /// The segments' multi-start runs.
+    pub runs: Vec<SearchRun>,
+    /// Cost evaluations of the segments' search.
+    pub evaluations: usize,
+}
+
+/// The multi-start search of the separable fit on evenly spaced segments of `logs` (see
+/// the module documentation), whose end is where the search over all samples should
+/// start; `None` where the logs are short enough to search as they are. Only the search:
+/// the segments' statistics, which nothing reads, are not computed.
 pub(crate) fn coarse_fit(
     logs: &[ExperimentLog],
     robot: &RobotParams,
     settings: &FitSettings,
     progress: Progress,
-) -> Result<Option<FitReport>, IdentifyError> {
+) -> Result<Option<CoarseStart>, IdentifyError> {
     let Some(target) = settings.coarse_samples else {
         return Ok(None);
     };
@@ -91,11 +105,19 @@ pub(crate) fn coarse_fit(
         ..settings.clone()
     };
     let mut coarse = Dataset::prepare(&parts, robot, &coarse_settings)?;
-    Ok(Some(fit_with_progress(
+    coarse.reset_weights();
+    let evaluations = AtomicUsize::new(0);
+    let outcome = multi_start(
         &mut coarse,
         &coarse_settings,
         &|stage, fraction| progress(&format!("{stage} (segments)"), fraction),
-    )))
+        &evaluations,
+    );
+    Ok(Some(CoarseStart {
+        start: outcome.end.canonical().0,
+        runs: outcome.runs,
+        evaluations: evaluations.into_inner(),
+    }))
 }
 
 #[cfg(test)]

@@ -297,7 +297,7 @@ fn fit_searched(
     let evaluations = AtomicUsize::new(0);
     let outcome = search(data, &evaluations);
     let (nonlinear, swapped_dc) = outcome.end.canonical();
-    let solution = data.solve_linear(&nonlinear);
+    let (solution, condition_number) = data.solve_linear_and_condition(&nonlinear);
     let status = match (&outcome.error, &solution.failure) {
         (Some(e), _) => FitStatus::SearchFailed(e.clone()),
         (None, Some(s)) => FitStatus::LinearStepFailed(s.to_string()),
@@ -316,7 +316,7 @@ fn fit_searched(
         estimate,
         parameters,
         correlation,
-        condition_number: data.condition_number(&nonlinear),
+        condition_number,
         rms: data.residual_rms(&estimate),
         validation_rms: None,
         swapped_dc,
@@ -378,7 +378,7 @@ pub fn identify(
     let mut data = data;
     let mut report = match coarse_fit(logs, robot, settings, progress)? {
         Some(coarse) => {
-            let mut report = fit_from(&mut data, settings, progress, &coarse.estimate.nonlinear);
+            let mut report = fit_from(&mut data, settings, progress, &coarse.start);
             report.runs = coarse.runs;
             report.evaluations += coarse.evaluations;
             report

@@ -122,12 +122,16 @@ impl CostFunction for OuterProblem<'_> {
 /// `½ ‖r‖²`, and `JᵀJ`, `Jᵀr` of forward differences, each accumulated in a sweep over
 /// the data (the residuals themselves are never stored: a long log has millions).
 ///
-/// Every point is evaluated with its forward-difference neighbours: one sweep solves the
-/// linear parameters at all five, a second takes the cost and the linearisation. The
-/// solver asks for the linearisation at nearly every point whose cost it takes, and the
-/// friction columns are the expensive part of a sweep, so computing the neighbours'
-/// with the point's (sharing the Gaussians they share) costs less than two more sweeps
-/// later.
+/// On short data every point is evaluated with its forward-difference neighbours: one
+/// sweep solves the linear parameters at all five and keeps their friction columns, from
+/// which the cost and the linearisation follow. The solver asks for the linearisation at
+/// nearly every point whose cost it takes, and the friction columns are the expensive
+/// part of a sweep, so computing the neighbours' with the point's (sharing the Gaussians
+/// they share) costs less than two more sweeps later. On a long log, whose columns are
+/// too many to keep, a point's cost is one sweep of it alone (trial points are often
+/// rejected), and its linearisation, where asked for, one more sweep of the products
+/// from which the neighbours' normal equations and the Jacobian both follow
+/// ([`Dataset::fused_linearisation`]).
 ///
 /// The evaluations counted, and the differences taken, are those of a [`lm::Residuals`]
 /// problem under [`lm::NumericProblem`]: one per cost, one per column of the Jacobian
@@ -251,13 +255,33 @@ impl<'a> ProjectedProblem<'a> {
         }
     }
 
-    /// [`Self::evaluate`] at `u` whose linear solution `base` is known: the neighbours'
-    /// in one sweep, then the linearisation.
-    fn linearise(&self, u: &[f64], base: Option<Solved>) -> Evaluated {
+    /// [`Self::evaluate`] at `u` whose linear solution `base` and `cost` are known: on a
+    /// long log the neighbours and the linearisation in one sweep
+    /// ([`Dataset::fused_linearisation`]), else the neighbours' in one sweep, then the
+    /// linearisation.
+    fn linearise(&self, u: &[f64], base: Option<Solved>, cost: f64) -> Evaluated {
         let Some(base) = base else {
             return self.evaluate(u);
         };
         let (points, steps) = Self::points(u);
+        if self.data.chunked() {
+            // The neighbours and the linearisation in one sweep, where every neighbour's
+            // linear problem solves (else they are taken as below, a side stepped where
+            // one fails).
+            if let Some((_, jtj, jtr)) = self.data.fused_linearisation(&base, &points, steps) {
+                return Evaluated {
+                    cost,
+                    linearisation: Some(lm::Linearisation {
+                        jtj,
+                        jtr,
+                        residuals: self.data.residual_count(),
+                        standard_errors: None,
+                    }),
+                    neighbour_evaluations: NN,
+                    base: Some(base),
+                };
+            }
+        }
         let four: [NonlinearParams; NN] = std::array::from_fn(|k| points[1 + k]);
         let solved = self.data.solve_linear_at::<NN, { 4 * NN }>(&four, None);
         let neighbours: [Option<Solved>; NN] = std::array::from_fn(|k| {
@@ -350,7 +374,7 @@ impl Jacobian for ProjectedProblem<'_> {
         let e = match self.evaluated(u) {
             Some(e) if e.linearisation.is_some() || !e.cost.is_finite() => e,
             // Evaluated for its cost alone (a long log): the neighbours now.
-            Some(e) => self.linearise(u, e.base),
+            Some(e) => self.linearise(u, e.base, e.cost),
             None => {
                 self.evaluations.fetch_add(1, Ordering::Relaxed);
                 self.evaluate(u)

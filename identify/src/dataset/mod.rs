@@ -498,9 +498,16 @@ impl Dataset {
     /// RMS of the filtered torque residual per joint for estimate `e` over the fitted
     /// rows (outside the dwells at rest) (N·m).
     pub fn residual_rms(&self, e: &Estimate) -> [f64; 2] {
-        let mut sum = [-0.0; 2];
-        let mut next = [0usize; 2];
-        self.sweep::<4>(std::slice::from_ref(&e.nonlinear), |row, fixed, _, phi| {
+        // Per joint the sum of squares and the next row at rest, found from the first row
+        // a part of the sweep visits.
+        struct Part {
+            sum: [f64; 2],
+            next: Option<[usize; 2]>,
+        }
+        let add = |part: &mut Part, row: usize, fixed: &[Fixed; 2], phi: &[f64; 4]| {
+            let next = part.next.get_or_insert_with(|| {
+                [0, 1].map(|i| self.rest[i].partition_point(|&r| (r as usize) < row))
+            });
             for i in 0..2 {
                 if self.rest[i]
                     .get(next[i])
@@ -510,9 +517,30 @@ impl Dataset {
                     continue;
                 }
                 let r = fixed[i].residual(i, &e.linear, (phi[2 * i], phi[2 * i + 1]));
-                sum[i] += r * r;
+                part.sum[i] += r * r;
             }
-        });
+        };
+        let new_part = || Part {
+            sum: [-0.0; 2],
+            next: None,
+        };
+        let point = std::slice::from_ref(&e.nonlinear);
+        let sum = if self.chunked() {
+            // A long log: parallel chunks, added in row order.
+            let set = crate::sweep::PointSet::new(point);
+            let parts = self.sweep_chunks(
+                self.friction_lanes::<4>(&set),
+                new_part,
+                |part, row, fixed, _, phi| add(part, row, fixed, phi),
+            );
+            parts
+                .iter()
+                .fold([-0.0; 2], |s, p| [s[0] + p.sum[0], s[1] + p.sum[1]])
+        } else {
+            let mut part = new_part();
+            self.sweep::<4>(point, |row, fixed, _, phi| add(&mut part, row, fixed, phi));
+            part.sum
+        };
         let rows = self.fitted_rows();
         [0, 1].map(|i| (sum[i] / rows[i].max(1) as f64).sqrt())
     }
@@ -718,5 +746,27 @@ mod tests {
         // enters it magnified by 1e6.
         assert!(relative(jtj_t.as_slice(), jtj_c.as_slice()) < 1e-6);
         assert!(relative(jtr_t.as_slice(), jtr_c.as_slice()) < 1e-6);
+        // The neighbours and the linearisation in one sweep: the same solutions, and the
+        // same Jacobian to what the differences resolve.
+        let steps = std::array::from_fn(|k| 1e-6 * base.to_array()[k]);
+        let (neighbours, jtj_f, jtr_f) = data
+            .fused_linearisation(&one(0), &points, steps)
+            .expect("every neighbour solves");
+        for (k, (p, x)) in neighbours.iter().enumerate() {
+            assert_eq!(*p, points[k + 1]);
+            assert!(
+                relative(x, &chunked[k + 1].x) < 1e-9,
+                "{x:?} {:?}",
+                chunked[k + 1].x
+            );
+        }
+        assert!(
+            relative(jtj_f.as_slice(), jtj_c.as_slice()) < 1e-7,
+            "{jtj_f} {jtj_c}"
+        );
+        assert!(
+            relative(jtr_f.as_slice(), jtr_c.as_slice()) < 1e-7,
+            "{jtr_f} {jtr_c}"
+        );
     }
 }

@@ -16,10 +16,19 @@ use crate::stats;
 use crate::sweep::{PointSet, Sums};
 
 impl Dataset {
-    /// Condition number of the regressor (columns scaled to unit norm) at `p`.
-    pub(crate) fn condition_number(&self, p: &NonlinearParams) -> f64 {
-        let [(g, _)] = self.normal_equations::<1, 4>(&[*p], None);
-        stats::scaled_condition_number(&DMatrix::from_column_slice(NL, NL, g.as_slice()))
+    /// The bounded linear solution at `p` ([`Dataset::solve_linear`]) and the condition
+    /// number of the regressor there (columns scaled to unit norm), from one sweep.
+    pub(crate) fn solve_linear_and_condition(
+        &self,
+        p: &NonlinearParams,
+    ) -> (crate::linear::LinearSolution, f64) {
+        let [(g, h)] = self.normal_equations::<1, 4>(&[*p], None);
+        let condition =
+            stats::scaled_condition_number(&DMatrix::from_column_slice(NL, NL, g.as_slice()));
+        (
+            crate::linear::LinearSolution::new(&g, &h, self.yy),
+            condition,
+        )
     }
 
     /// Standard errors, 95 % intervals and correlations from the Jacobian at the optimum

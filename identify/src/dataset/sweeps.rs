@@ -429,3 +429,168 @@ impl Dataset {
         (0.5 * rr, a, DVector::from_row_slice(&jtr))
     }
 }
+
+/// Lanes per joint of [`Dataset::fused_linearisation`]: `φc, φs` at the base, then the
+/// forward differences `Δφc, Δφs` of each neighbour.
+const FUSED: usize = 2 + 2 * NN;
+
+/// Columns per joint that the lanes are multiplied by: the lanes, `[Y_m1, Y_m2, Y_m4, v]`
+/// and `y`. The sums are a full `FUSED × RIGHT` block (the lanes' products twice over)
+/// so that the loop over a row is regular and the compiler vectorises it.
+const RIGHT: usize = FUSED + 5;
+
+impl Dataset {
+    /// [`Dataset::solve_linear_at`] at the forward neighbours of `base` and then
+    /// [`Dataset::projected_linearisation`] from them, in one sweep instead of two: the
+    /// sweep gathers the weighted products of the base's friction columns and of the
+    /// neighbours' forward differences `(φ(p_k) − φ(p_0))/h_k` with the fixed columns, `y`
+    /// and one another, from which each neighbour's normal equations, and after its
+    /// solution the Jacobian's `JᵀJ` and `Jᵀr`, are sums of products. The differences
+    /// are taken per sample before filtering (the filter is linear), so no sum cancels
+    /// what it is made of. `points[k + 1]` is the neighbour a step `steps[k]` of the
+    /// search variable away. `None` where a neighbour's linear problem fails (the caller
+    /// then steps to the other side, as [`Dataset::projected_linearisation`] allows).
+    pub(crate) fn fused_linearisation(
+        &self,
+        base: &Solved,
+        points: &[NonlinearParams; 1 + NN],
+        steps: [f64; NN],
+    ) -> Option<([Solved; NN], DMatrix<f64>, DVector<f64>)> {
+        let set = PointSet::new(points);
+        let (form, sign) = (self.gaussian, self.sign);
+        let lanes = |m: &[[f64; 2]; 2]| -> [f64; 2 * FUSED] {
+            let mut out = [0.0; 2 * FUSED];
+            for i in 0..2 {
+                let sample = FrictionSample::new(form, sign, m[i][0], m[i][1]);
+                let mut at = [(0.0, 0.0); 1 + NN];
+                set.columns(&sample, |j, phi| at[j] = phi);
+                let o = FUSED * i;
+                out[o] = at[0].0;
+                out[o + 1] = at[0].1;
+                for k in 0..NN {
+                    out[o + 2 + 2 * k] = (at[k + 1].0 - at[0].0) / steps[k];
+                    out[o + 3 + 2 * k] = (at[k + 1].1 - at[0].1) / steps[k];
+                }
+            }
+            out
+        };
+        let parts = self.sweep_chunks(
+            lanes,
+            || [[[0.0; RIGHT]; FUSED]; 2],
+            |acc: &mut [[[f64; RIGHT]; FUSED]; 2], _, fixed, w, phi| {
+                for i in 0..2 {
+                    let cols = fixed[i].columns();
+                    let mut right = [0.0; RIGHT];
+                    right[..FUSED].copy_from_slice(&phi[FUSED * i..FUSED * (i + 1)]);
+                    right[FUSED..FUSED + 4].copy_from_slice(&cols);
+                    right[FUSED + 4] = fixed[i].y;
+                    for (row, &za) in acc[i].iter_mut().zip(&right[..FUSED]) {
+                        let wa = w[i] * za;
+                        for (s, r) in row.iter_mut().zip(&right) {
+                            *s += wa * r;
+                        }
+                    }
+                }
+            },
+        );
+        let mut sums = [[[0.0; RIGHT]; FUSED]; 2];
+        for part in &parts {
+            for (total, p) in sums.iter_mut().zip(part) {
+                for (t, v) in total.iter_mut().flatten().zip(p.iter().flatten()) {
+                    *t += v;
+                }
+            }
+        }
+        // Per joint, the weighted Gram matrix of z = [Y_m1, Y_m2, Y_m4, v, lanes] and its
+        // products with y.
+        const Z: usize = 4 + FUSED;
+        let gram: [(SMatrix<f64, Z, Z>, SVector<f64, Z>); 2] = std::array::from_fn(|i| {
+            let s = &sums[i];
+            let mut g = SMatrix::<f64, Z, Z>::zeros();
+            let mut gy = SVector::<f64, Z>::zeros();
+            for r in 0..4 {
+                for c in 0..4 {
+                    g[(r, c)] = self.fixed_gram[i][r][c];
+                }
+                gy[r] = self.fixed_h[i][r];
+            }
+            for a in 0..FUSED {
+                for c in 0..4 {
+                    g[(4 + a, c)] = s[a][FUSED + c];
+                    g[(c, 4 + a)] = s[a][FUSED + c];
+                }
+                gy[4 + a] = s[a][FUSED + 4];
+                // The upper triangle, mirrored: both halves are the same sums.
+                for b in a..FUSED {
+                    g[(4 + a, 4 + b)] = s[a][b];
+                    g[(4 + b, 4 + a)] = s[a][b];
+                }
+            }
+            (g, gy)
+        });
+        // Each neighbour's normal equations: its columns are the base's plus h times the
+        // differences.
+        let mut neighbours = [*base; NN];
+        for k in 0..NN {
+            let h = steps[k];
+            let mut t = [0.0; 26];
+            for (i, (g, gy)) in gram.iter().enumerate() {
+                let (c0, s0, dc, ds) = (4, 5, 6 + 2 * k, 7 + 2 * k);
+                let b = 13 * i;
+                for col in 0..4 {
+                    t[b + col] = g[(c0, col)] + h * g[(dc, col)];
+                    t[b + 4 + col] = g[(s0, col)] + h * g[(ds, col)];
+                }
+                t[b + 8] = gy[c0] + h * gy[dc];
+                t[b + 9] = gy[s0] + h * gy[ds];
+                t[b + 10] = g[(c0, s0)] + h * (g[(c0, ds)] + g[(dc, s0)]) + h * h * g[(dc, ds)];
+                t[b + 11] = g[(c0, c0)] + 2.0 * h * g[(c0, dc)] + h * h * g[(dc, dc)];
+                t[b + 12] = g[(s0, s0)] + 2.0 * h * g[(s0, ds)] + h * h * g[(ds, ds)];
+            }
+            let (g, hv) = self.assemble_normal_equations(&t);
+            let s = LinearSolution::new(&g, &hv, self.yy);
+            if s.failure.is_some() {
+                return None;
+            }
+            neighbours[k] = (points[k + 1], s.x);
+        }
+        // The Jacobian's column k is −√w scale (z · u_k), the residual √w scale (y − z · v).
+        let x0 = &base.1;
+        let [m1, m2, m4] = mass_slots();
+        let scale2 = 1.0 / self.weighted_yy();
+        let mut jtj = DMatrix::<f64>::zeros(NN, NN);
+        let mut jtr = DVector::<f64>::zeros(NN);
+        for (i, (g, gy)) in gram.iter().enumerate() {
+            let [fc, fs, fv] = friction_slots(i);
+            let coefficients = |x: &[f64; NL]| [x[m1], x[m2], x[m4], x[fv], x[fc], x[fs]];
+            let b0 = coefficients(x0);
+            let mut v = SVector::<f64, Z>::zeros();
+            for (slot, value) in b0.iter().enumerate() {
+                v[slot] = *value;
+            }
+            let u: [SVector<f64, Z>; NN] = std::array::from_fn(|k| {
+                let bk = coefficients(&neighbours[k].1);
+                let mut u = SVector::<f64, Z>::zeros();
+                for slot in 0..6 {
+                    u[slot] = (bk[slot] - b0[slot]) / steps[k];
+                }
+                u[6 + 2 * k] = bk[4];
+                u[7 + 2 * k] = bk[5];
+                u
+            });
+            let residual = gy - g * v;
+            for a in 0..NN {
+                let gu = g * u[a];
+                for b in a..NN {
+                    let value = scale2 * u[b].dot(&gu);
+                    jtj[(a, b)] += value;
+                    if a != b {
+                        jtj[(b, a)] += value;
+                    }
+                }
+                jtr[a] -= scale2 * u[a].dot(&residual);
+            }
+        }
+        Some((neighbours, jtj, jtr))
+    }
+}
