@@ -10,7 +10,10 @@
 //! process then reads the CSV and runs the separable fit as `scara identify` does, so that
 //! its peak resident memory (`VmHWM` in `/proc/self/status`) counts only the reading and
 //! the fit. Run as `scale --fit FILE`, it is that process; `scale --fit FILE --reference`
-//! keeps the log's reference columns, which `scara identify` reads only to refine.
+//! keeps the log's reference columns, which `scara identify` reads only to refine, and
+//! `--checks` runs the fit's checks too (the twins and the halves), as `scara identify`
+//! does by default. With `SCALE_TRACE` set in the environment, every progress report is
+//! printed with the time since the start.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -48,8 +51,9 @@ fn fit(path: &Path, reference: bool, checks: bool) {
         std::slice::from_ref(&log),
         None,
         &RobotParams::default(),
-        // The fit alone, as the scale figures in BENCHMARKS.md were measured: the checks
-        // (a simulated twin and three more fits) are not part of them.
+        // The fit alone unless `--checks`, as the scale figures in BENCHMARKS.md were
+        // measured: the checks (three simulated twins and five more fits) are not part of
+        // them.
         &FitSettings {
             checks: if checks {
                 FitSettings::default().checks

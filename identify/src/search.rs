@@ -269,17 +269,7 @@ impl<'a> ProjectedProblem<'a> {
             // linear problem solves (else they are taken as below, a side stepped where
             // one fails).
             if let Some((_, jtj, jtr)) = self.data.fused_linearisation(&base, &points, steps) {
-                return Evaluated {
-                    cost,
-                    linearisation: Some(lm::Linearisation {
-                        jtj,
-                        jtr,
-                        residuals: self.data.residual_count(),
-                        standard_errors: None,
-                    }),
-                    neighbour_evaluations: NN,
-                    base: Some(base),
-                };
+                return self.with_linearisation(base, cost, jtj, jtr, NN);
             }
         }
         let four: [NonlinearParams; NN] = std::array::from_fn(|k| points[1 + k]);
@@ -325,6 +315,19 @@ impl<'a> ProjectedProblem<'a> {
             .all(|(c, h)| c.as_ref().is_none_or(|(_, step)| step == h));
         let table = table.filter(|_| forward);
         let (cost, jtj, jtr) = self.data.projected_linearisation(&base, &columns, table);
+        self.with_linearisation(base, cost, jtj, jtr, neighbour_evaluations)
+    }
+
+    /// The evaluation of `base` at `cost` with its linearisation `JᵀJ`, `Jᵀr`, for which
+    /// the neighbours took `neighbour_evaluations`.
+    fn with_linearisation(
+        &self,
+        base: Solved,
+        cost: f64,
+        jtj: nalgebra::DMatrix<f64>,
+        jtr: nalgebra::DVector<f64>,
+        neighbour_evaluations: usize,
+    ) -> Evaluated {
         Evaluated {
             cost,
             linearisation: Some(lm::Linearisation {

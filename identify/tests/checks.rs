@@ -7,6 +7,7 @@ use scara_identify::checks::{CheckKind, CheckSettings, FlagKind, LongLog, TwinDr
 use scara_identify::evaluation::{generate, standard_classes, ClassSpec};
 use scara_identify::{
     fitted_params, fitted_toml, identify, undetermined, ExperimentLog, FitReport, FitSettings,
+    ParameterEstimate,
 };
 use scara_models::{FittedParams, RobotParams};
 
@@ -33,6 +34,11 @@ fn report_of(log: &ExperimentLog, settings: &FitSettings) -> FitReport {
     )
     .unwrap()
     .report
+}
+
+/// Whether `p`'s reason says `words`.
+fn says(p: &ParameterEstimate, words: &str) -> bool {
+    p.reason.as_deref().is_some_and(|r| r.contains(words))
 }
 
 /// The flag rules alone, without the twin and the halves.
@@ -97,11 +103,7 @@ fn model_error_is_found_on_the_printed_form_and_not_on_the_baseline() {
     assert!(checks.scale_factor > 1.0);
     // The friction law's shape takes up what the model lacks: flagged for model error;
     // the masses and Coulomb levels are not flagged for it.
-    let shapes = |p: &scara_identify::ParameterEstimate| {
-        p.reason
-            .as_deref()
-            .is_some_and(|r| r.contains("shapes the friction law"))
-    };
+    let shapes = |p: &ParameterEstimate| says(p, "shapes the friction law");
     let mut by_shape = 0;
     for name in ["fs1", "fs2", "fv1", "fv2", "ws", "d", "c", "l"] {
         let p = wrong.parameter(name).unwrap();
@@ -126,11 +128,7 @@ fn model_error_is_found_on_the_printed_form_and_not_on_the_baseline() {
     }
     // And with it the reversal Gaussian, whose width is ωs times d and c: the whole friction
     // law is a step at rest, its levels fitted to it; the masses are not flagged for it.
-    let collapsed = |p: &scara_identify::ParameterEstimate| {
-        p.reason
-            .as_deref()
-            .is_some_and(|r| r.contains("the friction law is a step at rest"))
-    };
+    let collapsed = |p: &ParameterEstimate| says(p, "the friction law is a step at rest");
     for name in ["fc1", "fc2", "fv1", "fv2", "ws", "d", "c", "l"] {
         let p = wrong.parameter(name).unwrap();
         assert!(!p.determined && collapsed(p), "{name}: {:?}", p.reason);
@@ -148,11 +146,10 @@ fn model_error_is_found_on_the_printed_form_and_not_on_the_baseline() {
     assert_eq!(checks.scale_factor, 1.0);
     assert!(right.parameters.iter().all(|p| !shapes(p)));
     // Nor the Stribeck rule: the baseline's ωs is near the truth.
-    assert!(right.parameters.iter().all(|p| !p
-        .reason
-        .as_deref()
-        .unwrap_or("")
-        .contains("the Stribeck hump")));
+    assert!(right
+        .parameters
+        .iter()
+        .all(|p| !says(p, "the Stribeck hump")));
 }
 
 #[test]
@@ -162,11 +159,7 @@ fn a_friction_level_on_its_bound_flags_the_shape_of_the_law_it_sits_in() {
     let report = fit("pid-soft-gentle", 3, &rules_only());
     let fc2 = report.parameter("fc2").unwrap();
     assert!(fc2.at_bound, "fc2 = {} ± {}", fc2.value, fc2.std_error);
-    let against = |p: &scara_identify::ParameterEstimate| {
-        p.reason
-            .as_deref()
-            .is_some_and(|r| r.contains("fitted against fc2 ≥ 0"))
-    };
+    let against = |p: &ParameterEstimate| says(p, "fitted against fc2 ≥ 0");
     for name in ["fs1", "fs2", "fv1", "fv2", "ws", "d", "c", "l"] {
         let p = report.parameter(name).unwrap();
         let reason = p.reason.as_deref().unwrap_or("");
@@ -181,11 +174,10 @@ fn a_friction_level_on_its_bound_flags_the_shape_of_the_law_it_sits_in() {
     }
     // Where no level sits on its bound, the rule is silent.
     let free = fit("baseline-synth", 0, &rules_only());
-    assert!(free.parameters.iter().all(|p| !p
-        .reason
-        .as_deref()
-        .unwrap_or("")
-        .contains("the friction law is fitted against")));
+    assert!(free
+        .parameters
+        .iter()
+        .all(|p| !says(p, "the friction law is fitted against")));
 }
 
 /// The fit of robot 0 of a class, with its log `seconds` long.
