@@ -15,7 +15,7 @@ use argmin::core::{
 };
 use argmin::solver::neldermead::NelderMead;
 
-use crate::dataset::{Dataset, Solved};
+use crate::dataset::{Dataset, FusedFailure, Solved};
 use crate::fit::{FitSettings, Progress};
 use crate::linear::LinearSolution;
 use crate::lm;
@@ -205,18 +205,31 @@ impl<'a> ProjectedProblem<'a> {
             .collect()
     }
 
+    /// The cost at `u` and its linearisation: from one sweep of the products of the
+    /// five points' friction columns ([`Dataset::fused_linearisation`]), or, where a
+    /// neighbour's linear problem fails there, from the five points' linear solutions
+    /// (with a table of their friction columns on short data) and a side stepped.
     fn evaluate(&self, u: &[f64]) -> Evaluated {
         let (points, steps) = Self::points(u);
+        let failed = Evaluated {
+            cost: f64::INFINITY,
+            linearisation: None,
+            neighbour_evaluations: NN,
+            base: None,
+        };
+        match self.data.fused_linearisation(None, &points, steps) {
+            Ok(f) => {
+                let cost = 0.5 * f.rss / self.data.weighted_yy();
+                return self.with_linearisation(f.base, cost, f.jtj, f.jtr, NN);
+            }
+            Err(FusedFailure::Base) => return failed,
+            Err(FusedFailure::Neighbour) => {}
+        }
         // Short data keep the friction columns of this sweep for the next one.
         let mut table = self.data.tabulates(4 * (1 + NN)).then(Vec::new);
         let solved = self.solve_all(&points, table.as_mut());
         let Some(base) = solved[0] else {
-            return Evaluated {
-                cost: f64::INFINITY,
-                linearisation: None,
-                neighbour_evaluations: NN,
-                base: None,
-            };
+            return failed;
         };
         let neighbours: [Option<Solved>; NN] = std::array::from_fn(|k| solved[1 + k]);
         self.linearised(u, base, steps, neighbours, table.as_deref())
@@ -268,8 +281,8 @@ impl<'a> ProjectedProblem<'a> {
             // The neighbours and the linearisation in one sweep, where every neighbour's
             // linear problem solves (else they are taken as below, a side stepped where
             // one fails).
-            if let Some((_, jtj, jtr)) = self.data.fused_linearisation(&base, &points, steps) {
-                return self.with_linearisation(base, cost, jtj, jtr, NN);
+            if let Ok(f) = self.data.fused_linearisation(Some(&base), &points, steps) {
+                return self.with_linearisation(base, cost, f.jtj, f.jtr, NN);
             }
         }
         let four: [NonlinearParams; NN] = std::array::from_fn(|k| points[1 + k]);

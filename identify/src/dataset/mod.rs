@@ -38,6 +38,7 @@ use crate::sweep::{self, Motion, Sums, Weights};
 mod regimes;
 mod statistics;
 mod sweeps;
+pub(crate) use sweeps::FusedFailure;
 
 use regimes::regimes;
 pub use regimes::{RegimeShares, RestDwell};
@@ -684,6 +685,33 @@ mod tests {
         assert_eq!(swept, tabulated);
         // And the linear solution of one point is that of the set.
         assert_eq!(data.solve_linear(&points[2]).x, solved[2].x);
+        // One sweep of the products gives the base's solution and cost, the neighbours'
+        // solutions and the Jacobian, to what the differences resolve.
+        let steps = std::array::from_fn(|k| 1e-6 * base.to_array()[k]);
+        let fused = data
+            .fused_linearisation(None, &points, steps)
+            .expect("every point solves");
+        assert!(relative(&fused.base.1, &solved[0].x) < 1e-10);
+        let (cost, jtj, jtr) = swept;
+        let fused_cost = 0.5 * fused.rss / data.weighted_yy();
+        assert!(
+            (fused_cost - cost).abs() <= 1e-9 * cost,
+            "{fused_cost} {cost}"
+        );
+        for (k, (_, x)) in fused.neighbours.iter().enumerate() {
+            assert!(relative(x, &solved[k + 1].x) < 1e-9);
+        }
+        assert!(
+            relative(fused.jtj.as_slice(), jtj.as_slice()) < 1e-7,
+            "{} {jtj}",
+            fused.jtj
+        );
+        // The gradient, a forward difference of step 1e-6, to what rounding leaves of it.
+        assert!(
+            relative(fused.jtr.as_slice(), jtr.as_slice()) < 1e-6,
+            "{} {jtr}",
+            fused.jtr
+        );
     }
 
     /// Relative difference of two vectors, by the larger norm.
@@ -749,8 +777,13 @@ mod tests {
         // The neighbours and the linearisation in one sweep: the same solutions, and the
         // same Jacobian to what the differences resolve.
         let steps = std::array::from_fn(|k| 1e-6 * base.to_array()[k]);
-        let (neighbours, jtj_f, jtr_f) = data
-            .fused_linearisation(&one(0), &points, steps)
+        let sweeps::Fused {
+            neighbours,
+            jtj: jtj_f,
+            jtr: jtr_f,
+            ..
+        } = data
+            .fused_linearisation(Some(&one(0)), &points, steps)
             .expect("every neighbour solves");
         for (k, (p, x)) in neighbours.iter().enumerate() {
             assert_eq!(*p, points[k + 1]);

@@ -447,15 +447,16 @@ impl Dataset {
     /// and one another, from which each neighbour's normal equations, and after its
     /// solution the Jacobian's `JᵀJ` and `Jᵀr`, are sums of products. The differences
     /// are taken per sample before filtering (the filter is linear), so no sum cancels
-    /// what it is made of. `points[k + 1]` is the neighbour a step `steps[k]` of the
-    /// search variable away. `None` where a neighbour's linear problem fails (the caller
-    /// then steps to the other side, as [`Dataset::projected_linearisation`] allows).
+    /// what it is made of. `points[0]` is the base, `points[k + 1]` the neighbour a step
+    /// `steps[k]` of the search variable away. `base` is the base's linear solution where
+    /// it is known; otherwise it is solved from the same products, and its residual sum of
+    /// squares returned (else `NaN`).
     pub(crate) fn fused_linearisation(
         &self,
-        base: &Solved,
+        base: Option<&Solved>,
         points: &[NonlinearParams; 1 + NN],
         steps: [f64; NN],
-    ) -> Option<([Solved; NN], DMatrix<f64>, DVector<f64>)> {
+    ) -> Result<Fused, FusedFailure> {
         let set = PointSet::new(points);
         let (form, sign) = (self.gaussian, self.sign);
         let lanes = |m: &[[f64; 2]; 2]| -> [f64; 2 * FUSED] {
@@ -528,14 +529,16 @@ impl Dataset {
             }
             (g, gy)
         });
-        // Each neighbour's normal equations: its columns are the base's plus h times the
-        // differences.
-        let mut neighbours = [*base; NN];
-        for k in 0..NN {
-            let h = steps[k];
+        // The linear solution of the base (`None`) or of neighbour `k`: its columns are the
+        // base's plus h times the differences.
+        let solve = |neighbour: Option<usize>| -> LinearSolution {
+            let (h, dc, ds) = match neighbour {
+                Some(k) => (steps[k], 6 + 2 * k, 7 + 2 * k),
+                None => (0.0, 6, 7),
+            };
+            let (c0, s0) = (4, 5);
             let mut t = [0.0; 26];
             for (i, (g, gy)) in gram.iter().enumerate() {
-                let (c0, s0, dc, ds) = (4, 5, 6 + 2 * k, 7 + 2 * k);
                 let b = 13 * i;
                 for col in 0..4 {
                     t[b + col] = g[(c0, col)] + h * g[(dc, col)];
@@ -548,9 +551,23 @@ impl Dataset {
                 t[b + 12] = g[(s0, s0)] + 2.0 * h * g[(s0, ds)] + h * h * g[(ds, ds)];
             }
             let (g, hv) = self.assemble_normal_equations(&t);
-            let s = LinearSolution::new(&g, &hv, self.yy);
+            LinearSolution::new(&g, &hv, self.yy)
+        };
+        let (base, rss) = match base {
+            Some(b) => (*b, f64::NAN),
+            None => {
+                let s = solve(None);
+                if s.failure.is_some() {
+                    return Err(FusedFailure::Base);
+                }
+                ((points[0], s.x), s.rss)
+            }
+        };
+        let mut neighbours = [base; NN];
+        for k in 0..NN {
+            let s = solve(Some(k));
             if s.failure.is_some() {
-                return None;
+                return Err(FusedFailure::Neighbour);
             }
             neighbours[k] = (points[k + 1], s.x);
         }
@@ -591,6 +608,38 @@ impl Dataset {
                 jtr[a] -= scale2 * u[a].dot(&residual);
             }
         }
-        Some((neighbours, jtj, jtr))
+        Ok(Fused {
+            base,
+            rss,
+            neighbours,
+            jtj,
+            jtr,
+        })
     }
+}
+
+/// What [`Dataset::fused_linearisation`] gives.
+pub(crate) struct Fused {
+    /// The base and its linear solution.
+    pub base: Solved,
+    /// The base's residual sum of squares, where the sweep solved it (else `NaN`).
+    pub rss: f64,
+    /// The neighbours and their linear solutions (the search needs only the Jacobian;
+    /// the tests compare them).
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub neighbours: [Solved; NN],
+    /// `JᵀJ` of the projected residual.
+    pub jtj: DMatrix<f64>,
+    /// `Jᵀr`.
+    pub jtr: DVector<f64>,
+}
+
+/// Why [`Dataset::fused_linearisation`] gave nothing: the base's or a neighbour's linear
+/// problem failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum FusedFailure {
+    /// The base's.
+    Base,
+    /// A neighbour's.
+    Neighbour,
 }
