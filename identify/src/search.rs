@@ -17,7 +17,6 @@ use argmin::solver::neldermead::NelderMead;
 
 use crate::dataset::{Dataset, FusedFailure, Solved};
 use crate::fit::{FitSettings, Progress};
-use crate::linear::LinearSolution;
 use crate::lm;
 use crate::params::{nonlinear_parameters, Bound, Estimate, Slot, Transform, NN};
 use crate::regressor::NonlinearParams;
@@ -122,16 +121,14 @@ impl CostFunction for OuterProblem<'_> {
 /// `½ ‖r‖²`, and `JᵀJ`, `Jᵀr` of forward differences, each accumulated in a sweep over
 /// the data (the residuals themselves are never stored: a long log has millions).
 ///
-/// On short data every point is evaluated with its forward-difference neighbours: one
-/// sweep solves the linear parameters at all five and keeps their friction columns, from
-/// which the cost and the linearisation follow. The solver asks for the linearisation at
-/// nearly every point whose cost it takes, and the friction columns are the expensive
-/// part of a sweep, so computing the neighbours' with the point's (sharing the Gaussians
-/// they share) costs less than two more sweeps later. On a long log, whose columns are
-/// too many to keep, a point's cost is one sweep of it alone (trial points are often
-/// rejected), and its linearisation, where asked for, one more sweep of the products
-/// from which the neighbours' normal equations and the Jacobian both follow
-/// ([`Dataset::fused_linearisation`]).
+/// On short data every point is evaluated with its forward-difference neighbours, in one
+/// sweep of the products of the five points' friction columns from which the linear
+/// solutions, the cost and the linearisation all follow ([`Dataset::fused_linearisation`]).
+/// The solver asks for the linearisation at nearly every point whose cost it takes, and
+/// the friction columns are the expensive part of a sweep, so computing the neighbours'
+/// with the point's (sharing the Gaussians they share) costs less than two more sweeps
+/// later. On a long log a point's cost is one sweep of it alone (trial points are often
+/// rejected), and its linearisation, where asked for, one more sweep of those products.
 ///
 /// The evaluations counted, and the differences taken, are those of a [`lm::Residuals`]
 /// problem under [`lm::NumericProblem`]: one per cost, one per column of the Jacobian
@@ -139,7 +136,6 @@ impl CostFunction for OuterProblem<'_> {
 /// is taken on the other side; a zero column where both fail).
 struct ProjectedProblem<'a> {
     data: &'a Dataset,
-    threads: usize,
     evaluations: &'a AtomicUsize,
     /// The last two points evaluated.
     recent: Mutex<Vec<(Vec<f64>, Evaluated)>>,
@@ -159,10 +155,9 @@ struct Evaluated {
 }
 
 impl<'a> ProjectedProblem<'a> {
-    fn new(data: &'a Dataset, threads: usize, evaluations: &'a AtomicUsize) -> Self {
+    fn new(data: &'a Dataset, evaluations: &'a AtomicUsize) -> Self {
         Self {
             data,
-            threads: threads.max(1),
             evaluations,
             recent: Mutex::new(Vec::new()),
         }
@@ -173,31 +168,16 @@ impl<'a> ProjectedProblem<'a> {
         1e-6 * u[k].abs().max(0.1)
     }
 
-    /// Linear solutions at `points`: with a table of their friction columns where one is
-    /// asked for, in one sweep of parallel chunks where the data sweep so, otherwise
-    /// split over two threads where there are two.
+    /// Linear solutions at `points`, in one sweep (of parallel chunks where the data sweep
+    /// so), with a table of their friction columns where one is asked for.
     fn solve_all(
         &self,
         points: &[NonlinearParams; 1 + NN],
         table: Option<&mut Vec<[f64; 4 * (1 + NN)]>>,
     ) -> Vec<Option<Solved>> {
-        let solved: Vec<LinearSolution> =
-            if table.is_some() || self.threads < 2 || self.data.chunked() {
-                self.data
-                    .solve_linear_at::<{ 1 + NN }, { 4 * (1 + NN) }>(points, table)
-                    .to_vec()
-            } else {
-                let halves = lm::spread(2, 2, |half| {
-                    if half == 0 {
-                        let first = [points[0], points[1], points[2]];
-                        self.data.solve_linear_at::<3, 12>(&first, None).to_vec()
-                    } else {
-                        let second = [points[3], points[4]];
-                        self.data.solve_linear_at::<2, 8>(&second, None).to_vec()
-                    }
-                });
-                halves.concat()
-            };
+        let solved = self
+            .data
+            .solve_linear_at::<{ 1 + NN }, { 4 * (1 + NN) }>(points, table);
         points
             .iter()
             .zip(solved)
@@ -268,22 +248,18 @@ impl<'a> ProjectedProblem<'a> {
         }
     }
 
-    /// [`Self::evaluate`] at `u` whose linear solution `base` and `cost` are known: on a
-    /// long log the neighbours and the linearisation in one sweep
-    /// ([`Dataset::fused_linearisation`]), else the neighbours' in one sweep, then the
-    /// linearisation.
+    /// [`Self::evaluate`] at `u` whose linear solution `base` and `cost` are known (a long
+    /// log's point evaluated for its cost alone): the neighbours and the linearisation in
+    /// one sweep ([`Dataset::fused_linearisation`]), or, where a neighbour's linear
+    /// problem fails there, the neighbours' in one sweep, then the linearisation with a
+    /// side stepped.
     fn linearise(&self, u: &[f64], base: Option<Solved>, cost: f64) -> Evaluated {
         let Some(base) = base else {
             return self.evaluate(u);
         };
         let (points, steps) = Self::points(u);
-        if self.data.chunked() {
-            // The neighbours and the linearisation in one sweep, where every neighbour's
-            // linear problem solves (else they are taken as below, a side stepped where
-            // one fails).
-            if let Ok(f) = self.data.fused_linearisation(Some(&base), &points, steps) {
-                return self.with_linearisation(base, cost, f.jtj, f.jtr, NN);
-            }
+        if let Ok(f) = self.data.fused_linearisation(Some(&base), &points, steps) {
+            return self.with_linearisation(base, cost, f.jtj, f.jtr, NN);
         }
         let four: [NonlinearParams; NN] = std::array::from_fn(|k| points[1 + k]);
         let solved = self.data.solve_linear_at::<NN, { 4 * NN }>(&four, None);
@@ -440,19 +416,13 @@ struct Search<'a> {
 
 impl Search<'_> {
     /// One run from `start` of at most `iterations`; `step` is Nelder–Mead's initial
-    /// simplex, `threads` difference Levenberg–Marquardt's Jacobian.
-    fn run(
-        &self,
-        start: &NonlinearParams,
-        step: [f64; NN],
-        iterations: u64,
-        threads: usize,
-    ) -> SearchRun {
+    /// simplex.
+    fn run(&self, start: &NonlinearParams, step: [f64; NN], iterations: u64) -> SearchRun {
         match self.settings.outer {
             OuterSearch::NelderMead => self.nelder_mead(start, step, iterations),
             OuterSearch::LevenbergMarquardt => {
                 let m = lm::minimise_operator(
-                    ProjectedProblem::new(self.data, threads, self.evaluations),
+                    ProjectedProblem::new(self.data, self.evaluations),
                     encode(start),
                     lm::LevenbergMarquardt::new(self.settings.tolerance, 1e-5),
                     iterations,
@@ -525,8 +495,6 @@ pub(crate) fn multi_start(
     let starts = &settings.starts;
     let done = AtomicUsize::new(0);
     let threads = settings.threads.clamp(1, starts.len());
-    // Threads left over by the starts difference the Jacobian.
-    let inner_threads = (settings.threads.max(1) / threads).max(1);
     let mut runs: Vec<Option<SearchRun>> = vec![None; starts.len()];
     {
         let search = Search {
@@ -542,12 +510,7 @@ pub(crate) fn multi_start(
                         (t..starts.len())
                             .step_by(threads)
                             .map(|k| {
-                                let run = search.run(
-                                    &starts[k],
-                                    step,
-                                    settings.search_iterations,
-                                    inner_threads,
-                                );
+                                let run = search.run(&starts[k], step, settings.search_iterations);
                                 let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
                                 progress("search", finished as f64 / starts.len() as f64);
                                 (k, run)
@@ -581,12 +544,7 @@ pub(crate) fn multi_start(
             settings,
             evaluations,
         }
-        .run(
-            &best.end,
-            small,
-            settings.polish_iterations,
-            settings.threads,
-        );
+        .run(&best.end, small, settings.polish_iterations);
     }
     let (mut end, mut error) = if polished.cost <= best.cost {
         (polished.end, polished.error.clone())
@@ -605,7 +563,7 @@ pub(crate) fn multi_start(
             settings,
             evaluations,
         }
-        .run(&end, small, settings.polish_iterations, settings.threads);
+        .run(&end, small, settings.polish_iterations);
         end = polished.end;
         error = polished.error.clone();
     }

@@ -799,34 +799,31 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         .findings
         .iter()
         .any(|f| f.kind == CheckKind::Residual);
-    // The friction levels on their bounds (`fc, fv ≥ 0`, `fs ≥ fc`), with the bound's
-    // words: the friction law is then fitted in a corner of its parameters.
-    let cornered: Vec<(&'static str, String)> = report
+    // Which parameters sit on a bound (at the corrected values; the widening below does
+    // not move them).
+    let on_bound: Vec<bool> = report
         .parameters
         .iter()
         .zip(&bounds)
-        .filter(|(p, _)| friction_level(p.parameter))
-        .filter_map(|(p, b)| {
-            let (slack, slack_se, words) = b.as_ref()?;
-            flags::at_bound(*slack, *slack_se, p.value.abs().max(1.0), t.bound)
-                .then(|| (p.name, words.clone()))
+        .map(|(p, b)| {
+            b.as_ref().is_some_and(|(slack, slack_se, _)| {
+                flags::at_bound(*slack, *slack_se, p.value.abs().max(1.0), t.bound)
+            })
         })
+        .collect();
+    // The friction levels on their bounds (`fc, fv ≥ 0`, `fs ≥ fc`), with the bound's
+    // words: the friction law is then fitted in a corner of its parameters.
+    let cornered: Vec<(&'static str, &str)> = report
+        .parameters
+        .iter()
+        .zip(&bounds)
+        .zip(&on_bound)
+        .filter(|((p, _), &on)| on && friction_level(p.parameter))
+        .filter_map(|((p, b), _)| Some((p.name, b.as_ref()?.2.as_str())))
         .collect();
     for (k, p) in report.parameters.iter_mut().enumerate() {
         let se = p.statistical_error;
-        // The parameters of the friction law's shape: all but the masses and the Coulomb
-        // levels.
-        let friction_shape = matches!(
-            p.parameter,
-            Parameter::Fs1
-                | Parameter::Fs2
-                | Parameter::Fv1
-                | Parameter::Fv2
-                | Parameter::Ws
-                | Parameter::D
-                | Parameter::C
-                | Parameter::L
-        );
+        let shapes_law = friction_shape(p.parameter);
         // Widened by the method's error on the twin, then by the scale factor of model
         // error; each widening that makes the interval too wide for the value is named
         // as the reason.
@@ -844,9 +841,8 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         };
         let mut reasons: Vec<(FlagKind, String)> = Vec::new();
         if let Some((slack, slack_se, words)) = &bounds[k] {
-            let on = flags::at_bound(*slack, *slack_se, p.value.abs().max(1.0), t.bound);
-            p.at_bound = on;
-            if on {
+            p.at_bound = on_bound[k];
+            if on_bound[k] {
                 reasons.push((
                     FlagKind::AtBound,
                     format!(
@@ -876,7 +872,7 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
                     p.name
                 ),
             ));
-        } else if ws_at_floor && (friction_shape || friction_level(p.parameter)) {
+        } else if ws_at_floor && (shapes_law || friction_level(p.parameter)) {
             // The reversal Gaussian's width is ωs (d|a| + c a sgn v): it collapses with the
             // Stribeck hump, and the levels beside them take up what the two would.
             reasons.push((
@@ -891,7 +887,7 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
                     p.name
                 ),
             ));
-        } else if friction_shape {
+        } else if shapes_law {
             // A friction level on its bound: the data would move it past the bound, so the
             // fit is constrained there, and the curvature behind the intervals of the
             // parameters shaping the law with it is not the data's optimum's.
@@ -1017,7 +1013,7 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         // dynamics) takes it up: its parameters are then the fit's, not the robot's. The
         // masses and the Coulomb levels keep their widened intervals.
         if residual_finding
-            && friction_shape
+            && shapes_law
             && !reasons
                 .iter()
                 .any(|(kind, _)| *kind == FlagKind::ModelError)
@@ -1038,6 +1034,21 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         }
     }
     report.checks = Some(checks.clone());
+}
+
+/// Whether `p` shapes the friction law: every friction parameter but the Coulomb levels.
+fn friction_shape(p: Parameter) -> bool {
+    matches!(
+        p,
+        Parameter::Fs1
+            | Parameter::Fs2
+            | Parameter::Fv1
+            | Parameter::Fv2
+            | Parameter::Ws
+            | Parameter::D
+            | Parameter::C
+            | Parameter::L
+    )
 }
 
 /// Whether `p` is a friction level, bounded by 0 or by another level: `fc`, `fs`, `fv`.
