@@ -209,7 +209,21 @@ fn checks_table(c: &Checks) -> Table {
                 .collect(),
         ),
     );
+    t.insert(
+        "notes".into(),
+        Value::Array(
+            c.notes
+                .iter()
+                .map(|f| Value::String(format!("{}: {}", f.kind.name(), f.message)))
+                .collect(),
+        ),
+    );
     t.insert("rms_tau".into(), floats(&c.rms));
+    t.insert("residual_mean_tau".into(), floats(&c.mean.map(|m| m.0)));
+    t.insert(
+        "residual_mean_std_error".into(),
+        floats(&c.mean.map(|m| if m.1.is_finite() { m.1 } else { 0.0 })),
+    );
     t.insert("noise_floor_tau".into(), floats(&c.noise_floor));
     if let Some(n) = c.noise.first() {
         t.insert("torque_sigma".into(), floats(&n.torque_sigma));
@@ -228,6 +242,9 @@ fn checks_table(c: &Checks) -> Table {
     }
     if let Some(r) = c.residual_ratio() {
         t.insert("residual_over_twin".into(), floats(&r));
+    }
+    if let Some(r) = c.soft_residual_ratio() {
+        t.insert("residual_over_soft_twin".into(), floats(&r));
     }
     match &c.halves {
         Some(Ok(h)) => {
@@ -253,8 +270,9 @@ fn checks_table(c: &Checks) -> Table {
             None => {}
         }
         match &twin.drive_spread {
-            Some(Ok(spread)) => {
-                t.insert("drive_spread".into(), floats(spread));
+            Some(Ok(soft)) => {
+                t.insert("drive_spread".into(), floats(&soft.error));
+                t.insert("soft_twin_rms_tau".into(), floats(&soft.rms));
             }
             Some(Err(why)) => {
                 t.insert("drive_spread".into(), Value::String(why.clone()));

@@ -397,3 +397,92 @@ fn a_twin_driven_by_a_softer_loop_widens_what_the_loop_leaves_uncertain() {
     let checks = back.fit.as_ref().unwrap()["checks"].as_table().unwrap();
     assert!(checks.get("drive_spread").unwrap().as_array().is_some());
 }
+
+#[test]
+fn a_residual_that_a_softer_driven_twin_leaves_too_is_not_taken_for_model_error() {
+    // pid-soft-gentle robot 1: the plant is the fit's model, but the soft PID lets the arm
+    // stick and slip near reversals more than the twin driven as stiff as the paper's PID
+    // does, so the log's residual is above that twin's; the third twin, driven by a softer
+    // loop, leaves as much. Not model error: a note, the intervals widened and the friction
+    // law's shape flagged as before, for the method's error under an unknown loop.
+    let e = generate(&class("pid-soft-gentle"), 1, 1).unwrap();
+    let report = report_of(&e.log, &FitSettings::default());
+    let checks = report.checks.as_ref().unwrap();
+    let residual =
+        |f: &Vec<scara_identify::checks::Finding>| f.iter().any(|f| f.kind == CheckKind::Residual);
+    assert!(!residual(&checks.findings), "{:?}", checks.findings);
+    assert!(residual(&checks.notes), "{:?}", checks.notes);
+    assert!(checks.scale_factor > 1.0);
+    let soft = checks.soft_residual_ratio().unwrap();
+    let stiff = checks.residual_ratio().unwrap();
+    let t = CheckSettings::default().thresholds.residual_ratio;
+    assert!(
+        (0..2).any(|i| stiff[i] > t && soft[i] <= t),
+        "{stiff:?} {soft:?}"
+    );
+    let loop_words = "within what it leaves on a twin driven by a softer loop";
+    for name in ["fv1", "fv2", "ws", "d", "c", "l"] {
+        let p = report.parameter(name).unwrap();
+        assert!(!p.determined, "{name}");
+        assert!(
+            !says(p, "model error: the log's residual")
+                && !says(p, "model error: with its interval"),
+            "{name}: {:?}",
+            p.reason
+        );
+    }
+    assert!(report.parameters.iter().any(|p| says(p, loop_words)));
+    // The fitted file keeps the note.
+    let text = fitted_toml(&fitted_params(&report)).unwrap();
+    let back: FittedParams = toml::from_str(&text).unwrap();
+    let table = back.fit.as_ref().unwrap()["checks"].as_table().unwrap();
+    assert!(!table["notes"].as_array().unwrap().is_empty());
+    assert!(table.get("residual_over_soft_twin").is_some());
+
+    // Without the third twin, the same residual is a finding of model error.
+    let without = report_of(
+        &e.log,
+        &FitSettings {
+            checks: Some(CheckSettings {
+                drive_spread: None,
+                ..CheckSettings::default()
+            }),
+            ..FitSettings::default()
+        },
+    );
+    let checks = without.checks.as_ref().unwrap();
+    assert!(residual(&checks.findings), "{:?}", checks.findings);
+    assert!(checks.notes.is_empty());
+}
+
+#[test]
+fn a_torque_offset_is_found_from_the_residual_mean_and_not_once_fitted() {
+    let e = generate(&class("x-offset"), 3, 1).unwrap();
+    let offset_found = |report: &FitReport| {
+        let checks = report.checks.as_ref().unwrap();
+        checks
+            .findings
+            .iter()
+            .filter(|f| f.kind == CheckKind::Offset)
+            .count()
+    };
+    let plain = report_of(&e.log, &FitSettings::default());
+    let checks = plain.checks.as_ref().unwrap();
+    assert_eq!(offset_found(&plain), 2, "{:?}", checks.findings);
+    for i in 0..2 {
+        // The mean has the offset's sign (the friction levels take up part of it).
+        assert!(checks.mean[i].0 * e.offset[i] > 0.0, "{:?}", checks.mean);
+    }
+    assert!(checks
+        .findings
+        .iter()
+        .any(|f| f.message.contains("--offset")));
+    let fitted = report_of(
+        &e.log,
+        &FitSettings {
+            offset: true,
+            ..FitSettings::default()
+        },
+    );
+    assert_eq!(offset_found(&fitted), 0);
+}

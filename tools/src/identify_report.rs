@@ -69,22 +69,41 @@ pub(crate) fn checks_summary(report: &FitReport) -> String {
     for f in &c.findings {
         let _ = write!(s, "\nmodel error ({}): {}", f.kind.name(), f.message);
     }
-    if c.model_error() {
-        if c.scale_factor > 1.0 {
-            let _ = write!(
-                s,
-                "\nmodel error: every interval is widened by {:.2} for it",
-                c.scale_factor
-            );
-        }
-    } else {
+    for f in &c.notes {
         let _ = write!(
             s,
-            "\nno model error found (residual {} the fit's on the log's simulated twin; the \
-             halves agree)",
+            "\nnot taken for model error ({}): {}",
+            f.kind.name(),
+            f.message
+        );
+    }
+    if c.scale_factor > 1.0 {
+        let _ = write!(
+            s,
+            "\n{}: every interval is widened by {:.2} for it",
+            if c.model_error() {
+                "model error"
+            } else {
+                "residual above the twin's"
+            },
+            c.scale_factor
+        );
+    }
+    if !c.model_error() {
+        let _ = write!(
+            s,
+            "\nno model error found (residual {} the fit's on the log's simulated twin{}; \
+             the halves agree)",
             match c.residual_ratio() {
                 Some(r) => format!("{:.2} / {:.2} times", r[0], r[1]),
                 None => "not compared with".to_owned(),
+            },
+            match c.soft_residual_ratio() {
+                Some(r) => format!(
+                    ", {:.2} / {:.2} times on the softer-driven twin's",
+                    r[0], r[1]
+                ),
+                None => String::new(),
             }
         );
     }
@@ -315,6 +334,21 @@ fn checks_markdown(report: &FitReport) -> String {
     } else {
         s += "\nNo model error found.\n";
     }
+    if !c.notes.is_empty() {
+        s += "\nNot taken for model error (a twin driven by a softer loop shows as much; the \
+              loop that wrote the log is not known to the fit):\n\n";
+        for f in &c.notes {
+            let _ = writeln!(s, "- {}: {}", f.kind.name(), f.message);
+        }
+        if c.scale_factor > 1.0 && !c.model_error() {
+            let _ = writeln!(
+                s,
+                "\nEvery interval is still widened by {:.2} for it (the residual's ratio to the \
+                 twin's), and the friction law's shape flagged.",
+                c.scale_factor
+            );
+        }
+    }
     s += "\n| check | joint 1 | joint 2 |\n|---|---|---|\n";
     let _ = writeln!(
         s,
@@ -327,7 +361,19 @@ fn checks_markdown(report: &FitReport) -> String {
             "| residual on the simulated twin (N·m) | {:.5} | {:.5} |",
             t.rms[0], t.rms[1]
         );
+        if let Some(soft) = t.soft() {
+            let _ = writeln!(
+                s,
+                "| residual on the twin driven by a softer loop (N·m) | {:.5} | {:.5} |",
+                soft.rms[0], soft.rms[1]
+            );
+        }
     }
+    let _ = writeln!(
+        s,
+        "| residual mean ± standard error (N·m) | {:+.5} ± {:.5} | {:+.5} ± {:.5} |",
+        c.mean[0].0, c.mean[0].1, c.mean[1].0, c.mean[1].1
+    );
     let _ = writeln!(
         s,
         "| floor of the log's noise alone (N·m) | {:.5} | {:.5} |",

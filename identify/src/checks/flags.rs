@@ -26,6 +26,13 @@
 //!   some 40 half-second blocks of correlated residual, relative standard deviation about
 //!   `1/√(2·40)` = 11 %, so the ratio of the log's and its twin's varies by about 16 %;
 //!   1.5 is three such deviations.
+//! - [`Thresholds::offset_z`] = 3: the residual's mean over its standard error from the
+//!   means of 0.5 s blocks (those of the covariance) is, without an offset, near normal
+//!   with unit variance, and `|z| > 3` on either joint has probability 0.5 %. (Added after
+//!   the matrix had been run with the others. The method's own residual mean is not quite
+//!   zero on a model without an offset: on seeds 1 and 2, 4 of 70 logs without an offset
+//!   each reach 3.1–3.8, against 6.0–31 on the worse joint of every log with one; see
+//!   identify/BENCHMARKS.md. The threshold was not moved to suit them.)
 //! - [`Thresholds::concentration_ratio`] = 2: the share of the residual energy near
 //!   reversals or at rest is a mean over the log's 10 to 40 reversals or dwells, relative
 //!   standard deviation `√(2/20)` ≈ 32 % with 20, so the ratio of the log's and the twin's
@@ -58,6 +65,8 @@ pub struct Thresholds {
     /// Largest share of the residual energy at rest or near reversals over the twin's
     /// share there, of a log without model error.
     pub concentration_ratio: f64,
+    /// Largest `|z|` of the residual's mean per joint of a log without a torque offset.
+    pub offset_z: f64,
 }
 
 impl Default for Thresholds {
@@ -69,6 +78,7 @@ impl Default for Thresholds {
             halves_z: 3.0,
             residual_ratio: 1.5,
             concentration_ratio: 2.0,
+            offset_z: 3.0,
         }
     }
 }

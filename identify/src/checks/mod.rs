@@ -20,7 +20,13 @@
 //!    separately: a z-score per parameter ([`flags::halves_z`]).
 //! 3. **The residual** of the log against the twin's, per joint, and its concentration at
 //!    rest and near reversals against the twin's ([`crate::dataset::RegimeShares`]), where
-//!    both have at least [`flags::CONCENTRATION_EVENTS`] dwells or reversals.
+//!    both have at least [`flags::CONCENTRATION_EVENTS`] dwells or reversals. Where the
+//!    third twin, driven by the softer loop, leaves as much (its residual, or its share
+//!    there, within the threshold of the log's), the excess is a note, not a finding: the
+//!    method's error under a loop the fit does not know may account for it (the intervals
+//!    are widened and the friction law's shape flagged all the same). And the residual's
+//!    mean per joint against its standard error ([`Dataset::residual_mean`]): a constant
+//!    torque offset, which `--offset` fits.
 //! 4. **The flag rules** ([`flags`]) on each parameter: at a bound, too little excitation,
 //!    a correlation near ±1, the method's error on the twin, disagreeing halves; and, on a
 //!    log whose residual is above the twin's (3), the parameters of the friction law's
@@ -33,9 +39,10 @@
 //!    and the curvature behind the other intervals is not that of the data's optimum.
 //!
 //! Findings of model error (3, and 2 where any parameter disagrees) are stated in the
-//! report; a residual above the twin's by a factor `S` beyond the threshold widens every
-//! interval by `S` as well (the Particle Data Group's scale factor for inconsistent
-//! data), since the model then leaves out something the intervals cannot know of.
+//! report, the notes beside them; a residual above the twin's by a factor `S` beyond the
+//! threshold widens every interval by `S` as well, found or noted (the Particle Data
+//! Group's scale factor for inconsistent data), since the model or the method then leaves
+//! out something the intervals cannot know of.
 
 pub mod flags;
 mod long;
@@ -108,6 +115,7 @@ impl CheckSettings {
             t.halves_z,
             t.residual_ratio,
             t.concentration_ratio,
+            t.offset_z,
         ];
         if !all.iter().all(|x| x.is_finite() && *x > 0.0) || t.correlation > 1.0 {
             return Err(IdentifyError::setting(
@@ -152,20 +160,36 @@ pub struct TwinCheck {
     /// The second twin of the bias correction, if it ran: what it showed, or why it
     /// could not run.
     pub correction: Option<Result<BiasCorrection, String>>,
-    /// The third twin's error less this one's, per parameter (report order), if it ran
-    /// ([`CheckSettings::drive_spread`]): the uncertainty of the method's error that the
-    /// unknown loop leaves; or why it could not run.
-    pub drive_spread: Option<Result<Vec<f64>, String>>,
+    /// The third twin, if it ran ([`CheckSettings::drive_spread`]): what it showed, or why
+    /// it could not run.
+    pub drive_spread: Option<Result<DriveSpread, String>>,
 }
 
 impl TwinCheck {
     /// The drive spread of parameter `k`: 0 where the third twin did not run.
     pub fn spread(&self, k: usize) -> f64 {
-        match &self.drive_spread {
-            Some(Ok(s)) => s.get(k).copied().unwrap_or(0.0),
-            _ => 0.0,
-        }
+        self.soft()
+            .and_then(|s| s.error.get(k).copied())
+            .unwrap_or(0.0)
     }
+
+    /// The third twin, where it ran.
+    pub fn soft(&self) -> Option<&DriveSpread> {
+        self.drive_spread.as_ref()?.as_ref().ok()
+    }
+}
+
+/// What the third twin, driven by a softer loop, showed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriveSpread {
+    /// The third twin's error less the first one's, per parameter (report order): the
+    /// uncertainty of the method's error that the unknown loop leaves.
+    pub error: Vec<f64>,
+    /// Filtered-torque residual RMS per joint of its fit on it (N·m): the floor of the
+    /// method's own inverse-dynamics error under the softer loop.
+    pub rms: [f64; 2],
+    /// Where its residual lies.
+    pub regimes: [RegimeShares; 2],
 }
 
 /// The bias correction (a parametric bootstrap iterated once): the first twin, written
@@ -257,6 +281,8 @@ pub enum CheckKind {
     Concentration,
     /// The halves' estimates.
     Halves,
+    /// The residual's mean: a constant torque offset.
+    Offset,
 }
 
 impl CheckKind {
@@ -266,6 +292,7 @@ impl CheckKind {
             CheckKind::Residual => "residual",
             CheckKind::Concentration => "concentration",
             CheckKind::Halves => "halves",
+            CheckKind::Offset => "offset",
         }
     }
 }
@@ -301,6 +328,9 @@ pub struct Checks {
     pub noise_floor: [f64; 2],
     /// The fit's filtered-torque residual RMS per joint on the logs (N·m).
     pub rms: [f64; 2],
+    /// The fit's residual mean per joint and its standard error from block means
+    /// ([`Dataset::residual_mean`]) (N·m): a torque offset the model lacks shows here.
+    pub mean: [(f64, f64); 2],
     /// Where the fit's residual lies.
     pub regimes: [RegimeShares; 2],
     /// How much the logs excite the arm.
@@ -316,12 +346,28 @@ pub struct Checks {
     pub widened_by_twin: bool,
     /// Findings of model error.
     pub findings: Vec<Finding>,
+    /// What the residual checks saw beyond the twin's that the third twin, driven by a
+    /// softer loop, also shows ([`CheckSettings::drive_spread`]): the method's error under
+    /// a loop the fit does not know may account for it, so it is not taken for model
+    /// error; the intervals are still widened for it, and the friction law's shape flagged.
+    pub notes: Vec<Finding>,
 }
 
 impl Checks {
     /// Whether any check found model error.
     pub fn model_error(&self) -> bool {
         !self.findings.is_empty()
+    }
+
+    /// Residual RMS over the third twin's (driven by a softer loop) per joint, where it ran.
+    pub fn soft_residual_ratio(&self) -> Option<[f64; 2]> {
+        match &self.twin {
+            Some(Ok(t)) => {
+                let s = t.soft()?;
+                Some([0, 1].map(|i| self.rms[i] / s.rms[i].max(f64::MIN_POSITIVE)))
+            }
+            _ => None,
+        }
     }
 
     /// Residual RMS over the twin's per joint, where the twin ran.
@@ -428,6 +474,10 @@ pub fn check(
     }
     let rms = data.residual_rms(&report.estimate);
     let regimes = data.regime_shares(&report.estimate);
+    let block = logs.first().map_or(1, |l| {
+        ((fit_settings.covariance_block / l.sample_period()).round() as usize).max(1)
+    });
+    let mean = data.residual_mean(&report.estimate, block);
 
     let values: Vec<f64> = report.parameters.iter().map(|p| p.value).collect();
     // On a long log, the twins are of evenly spaced segments of it.
@@ -464,6 +514,18 @@ pub fn check(
             })
             .collect()
     };
+    // A twin's residual RMS per joint under its own fit, and where it lies.
+    let residual_figures = |twins: &[ExperimentLog],
+                            fit: &FitReport,
+                            which: &str|
+     -> Result<([f64; 2], [RegimeShares; 2]), String> {
+        let data = Dataset::prepare(twins, robot, fit_settings)
+            .map_err(|e| format!("the {which} could not be prepared: {e}"))?;
+        Ok((
+            data.residual_rms(&fit.estimate),
+            data.regime_shares(&fit.estimate),
+        ))
+    };
     // The twins of every log at `at` driven by `drive` with noise from `seed`, their fit,
     // and the fit's values less `at_values` (the method's error); `which` names the twin in
     // the messages.
@@ -487,14 +549,7 @@ pub fn check(
     let twin = settings.twin.then(|| -> Result<TwinCheck, String> {
         let (twins, fit, raw) = fit_twin(&fitted, &values, &settings.drive, settings.seed, "twin")?;
         // The twin's residual figures, and its logs and data dropped before the next twins.
-        let (twin_rms, twin_regimes) = {
-            let twin_data = Dataset::prepare(&twins, robot, fit_settings)
-                .map_err(|e| format!("the twin could not be prepared: {e}"))?;
-            (
-                twin_data.residual_rms(&fit.estimate),
-                twin_data.regime_shares(&fit.estimate),
-            )
-        };
+        let (twin_rms, twin_regimes) = residual_figures(&twins, &fit, "twin")?;
         drop(twins);
         let correction = (settings.correct_bias && same_method).then(|| {
             let start = within_bounds(
@@ -524,10 +579,15 @@ pub fn check(
         // The third twin has the first one's noise (the same seed), so that the difference
         // of their errors is the drive's, not the noise's.
         let drive_spread = settings.drive_spread.filter(|_| same_method).map(
-            |drive| -> Result<Vec<f64>, String> {
-                let (_, _, error) =
+            |drive| -> Result<DriveSpread, String> {
+                let (twins, fit, error) =
                     fit_twin(&fitted, &values, &drive, settings.seed, "third twin")?;
-                Ok(error.iter().zip(&raw).map(|(e, b0)| e - b0).collect())
+                let (rms, regimes) = residual_figures(&twins, &fit, "third twin")?;
+                Ok(DriveSpread {
+                    error: error.iter().zip(&raw).map(|(e, b0)| e - b0).collect(),
+                    rms,
+                    regimes,
+                })
             },
         );
         Ok(TwinCheck {
@@ -588,6 +648,7 @@ pub fn check(
         noise,
         noise_floor,
         rms,
+        mean,
         regimes,
         excitation: excitation(logs, fit_settings.position_cutoff),
         twin,
@@ -595,42 +656,67 @@ pub fn check(
         scale_factor: 1.0,
         widened_by_twin: false,
         findings: Vec::new(),
+        notes: Vec::new(),
     };
     if let Some(ratio) = checks.residual_ratio() {
         let Some(Ok(tw)) = &checks.twin else {
             unreachable!("a ratio needs a twin")
         };
+        let soft = tw.soft();
         for i in 0..2 {
             if ratio[i] > t.residual_ratio {
-                checks.findings.push(Finding {
-                    kind: CheckKind::Residual,
-                    message: format!(
-                        "joint {}: residual {:.4} N·m is {:.1} times what the fit leaves on \
-                         the log's simulated twin ({:.4} N·m; the log's noise alone leaves \
-                         {:.4} N·m)",
-                        i + 1,
-                        checks.rms[i],
-                        ratio[i],
-                        tw.rms[i],
-                        checks.noise_floor[i]
+                let seen = format!(
+                    "joint {}: residual {:.4} N·m is {:.1} times what the fit leaves on the \
+                     log's simulated twin ({:.4} N·m; the log's noise alone leaves {:.4} N·m)",
+                    i + 1,
+                    checks.rms[i],
+                    ratio[i],
+                    tw.rms[i],
+                    checks.noise_floor[i]
+                );
+                let softer =
+                    soft.map(|s| (s.rms[i], checks.rms[i] / s.rms[i].max(f64::MIN_POSITIVE)));
+                let (into, message) = match softer {
+                    Some((floor, r)) if r <= t.residual_ratio => (
+                        &mut checks.notes,
+                        format!(
+                            "{seen}, but within what it leaves on a twin driven by a softer \
+                             loop ({floor:.4} N·m, {r:.1} times): the loop that wrote the log, \
+                             which the fit does not know, may account for it"
+                        ),
                     ),
+                    Some((floor, r)) => (
+                        &mut checks.findings,
+                        format!(
+                            "{seen}, and {r:.1} times what it leaves on a twin driven by a \
+                             softer loop ({floor:.4} N·m)"
+                        ),
+                    ),
+                    None => (&mut checks.findings, seen),
+                };
+                into.push(Finding {
+                    kind: CheckKind::Residual,
+                    message,
                 });
                 checks.scale_factor = checks.scale_factor.max(ratio[i]);
             }
         }
         for i in 0..2 {
             let (real, twin) = (&checks.regimes[i], &tw.regimes[i]);
-            for (name, r, w, events) in [
+            let softer = soft.map(|s| &s.regimes[i]);
+            for (name, r, w, w_soft, events) in [
                 (
                     "at rest",
                     real.rest,
                     twin.rest,
+                    softer.map(|s| s.rest),
                     real.dwells.min(twin.dwells),
                 ),
                 (
                     "near velocity reversals",
                     real.reversal,
                     twin.reversal,
+                    softer.map(|s| s.reversal),
                     real.reversals.min(twin.reversals),
                 ),
             ] {
@@ -638,19 +724,56 @@ pub fn check(
                 // The threshold's spread assumes at least this many dwells or reversals.
                 let enough = events >= flags::CONCENTRATION_EVENTS;
                 if enough && concentrated && r.0 > t.concentration_ratio * w.0 {
-                    checks.findings.push(Finding {
-                        kind: CheckKind::Concentration,
-                        message: format!(
-                            "joint {}: {:.0} % of the residual energy lies {name}, on {:.0} % \
-                             of the samples; on the twin {:.0} %",
-                            i + 1,
-                            100.0 * r.0,
-                            100.0 * r.1,
-                            100.0 * w.0
+                    let seen = format!(
+                        "joint {}: {:.0} % of the residual energy lies {name}, on {:.0} % of \
+                         the samples; on the twin {:.0} %",
+                        i + 1,
+                        100.0 * r.0,
+                        100.0 * r.1,
+                        100.0 * w.0
+                    );
+                    let (into, message) = match w_soft {
+                        Some(ws) if r.0 <= t.concentration_ratio * ws.0 => (
+                            &mut checks.notes,
+                            format!(
+                                "{seen}, but on a twin driven by a softer loop {:.0} %: the loop \
+                                 that wrote the log, which the fit does not know, may account \
+                                 for it",
+                                100.0 * ws.0
+                            ),
                         ),
+                        Some(ws) => (
+                            &mut checks.findings,
+                            format!(
+                                "{seen}, on a twin driven by a softer loop {:.0} %",
+                                100.0 * ws.0
+                            ),
+                        ),
+                        None => (&mut checks.findings, seen),
+                    };
+                    into.push(Finding {
+                        kind: CheckKind::Concentration,
+                        message,
                     });
                 }
             }
+        }
+    }
+    for i in 0..2 {
+        let (m, se) = checks.mean[i];
+        let z = m / se;
+        if se.is_finite() && se > 0.0 && z.abs() > t.offset_z {
+            checks.findings.push(Finding {
+                kind: CheckKind::Offset,
+                message: format!(
+                    "joint {}: the residual's mean is {m:+.4} N·m, {:.1} standard errors from \
+                     zero: a constant torque offset (a torque sensor's or a current \
+                     measurement's bias) that the model lacks and the friction levels take up; \
+                     fit it with --offset",
+                    i + 1,
+                    z.abs()
+                ),
+            });
         }
     }
     if let Some(Ok(h)) = &checks.halves {
@@ -799,6 +922,20 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         .findings
         .iter()
         .any(|f| f.kind == CheckKind::Residual);
+    // A residual above the twin's that the softer-driven twin accounts for: the intervals
+    // are widened and the law's shape flagged as for model error, but for the method's
+    // error under an unknown loop.
+    let (excess, excess_words) = if residual_finding {
+        (FlagKind::ModelError, "model error")
+    } else {
+        (FlagKind::MethodError, "method error")
+    };
+    let beside_softer = if residual_finding {
+        ""
+    } else {
+        " (within what it leaves on a twin driven by a softer loop: the loop that wrote the \
+         log, or the model, differs from the twin's)"
+    };
     // Which parameters sit on a bound (at the corrected values; the widening below does
     // not move them).
     let on_bound: Vec<bool> = report
@@ -985,10 +1122,10 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
             && flags::too_uncertain(p.value, total, t.relative_error)
         {
             reasons.push((
-                FlagKind::ModelError,
+                excess,
                 format!(
-                    "model error: with its interval widened {:.2} times for the residual above \
-                     the twin's, its standard error is {} of the value",
+                    "{excess_words}: with its interval widened {:.2} times for the residual \
+                     above the twin's{beside_softer}, its standard error is {} of the value",
                     checks.scale_factor,
                     percent(flags::relative_error(p.value, total))
                 ),
@@ -1012,18 +1149,18 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         // and the friction law's shape (the only form the model assumes beyond rigid-body
         // dynamics) takes it up: its parameters are then the fit's, not the robot's. The
         // masses and the Coulomb levels keep their widened intervals.
-        if residual_finding
+        if checks.scale_factor > 1.0
             && shapes_law
             && !reasons
                 .iter()
-                .any(|(kind, _)| *kind == FlagKind::ModelError)
+                .any(|(kind, _)| *kind == FlagKind::ModelError || *kind == excess)
         {
             reasons.push((
-                FlagKind::ModelError,
+                excess,
                 format!(
-                    "model error: the log's residual is {:.2} times what the fit leaves on its \
-                     simulated twin, and {} shapes the friction law, which takes up what the \
-                     model lacks: its value is the fit's, not the robot's",
+                    "{excess_words}: the log's residual is {:.2} times what the fit leaves on \
+                     its simulated twin{beside_softer}, and {} shapes the friction law, which \
+                     takes up what the model lacks: its value is the fit's, not the robot's",
                     checks.scale_factor, p.name
                 ),
             ));
