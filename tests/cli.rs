@@ -707,3 +707,71 @@ fn identify_names_undetermined_parameters_and_model_error_one_line_each() {
     assert!(!text.contains("model error ("), "{text}");
     assert!(text.contains("torque offset = "), "{text}");
 }
+
+#[test]
+fn identify_drives_the_twin_as_told_and_the_third_twin_the_other_way() {
+    let dir = scratch("identify-twin-drive");
+    let o = scara(&[
+        "synth",
+        "--out",
+        dir.to_str().unwrap(),
+        "--duration",
+        "10",
+        "--seed",
+        "3",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let log = dir.join("train.csv");
+    let run = |drive: &str| {
+        let fitted = dir.join(format!("{drive}.toml"));
+        let report = dir.join(drive);
+        let o = scara(&[
+            "identify",
+            log.to_str().unwrap(),
+            "--out",
+            fitted.to_str().unwrap(),
+            "--report",
+            report.to_str().unwrap(),
+            "--twin-drive",
+            drive,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let table: toml::Table = fs::read_to_string(&fitted).unwrap().parse().unwrap();
+        let checks = table["fit"]["checks"].as_table().unwrap().clone();
+        let md = fs::read_to_string(report.join("report.md")).unwrap();
+        (checks, md)
+    };
+    let gain = |checks: &toml::Table, key: &str| {
+        checks[key]["gain_scale"]
+            .as_float()
+            .unwrap_or_else(|| panic!("{key}"))
+    };
+    let (stiff, md) = run("stiff");
+    assert_eq!(gain(&stiff, "twin_drive"), 1.0);
+    assert_eq!(gain(&stiff, "third_twin_drive"), 0.2);
+    assert!(
+        md.contains("driven by a softer loop than the first"),
+        "{md}"
+    );
+    let (soft, md) = run("soft");
+    assert_eq!(gain(&soft, "twin_drive"), 0.2);
+    assert_eq!(gain(&soft, "third_twin_drive"), 1.0);
+    assert!(
+        md.contains("driven by a stiffer loop than the first"),
+        "{md}"
+    );
+    // A different twin: a different floor for the residual.
+    let rms = |c: &toml::Table| c["twin_rms_tau"].as_array().unwrap()[0].as_float().unwrap();
+    assert_ne!(rms(&stiff), rms(&soft));
+    let o = scara(&[
+        "identify",
+        log.to_str().unwrap(),
+        "--out",
+        dir.join("bad.toml").to_str().unwrap(),
+        "--twin-drive",
+        "medium",
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--twin-drive"), "{}", stderr(&o));
+    assert!(!dir.join("bad.toml").exists());
+}

@@ -12,7 +12,9 @@
 //! windows' length, s; default 0.25), `--offset` (fit a torque offset per joint,
 //! `FitSettings::offset`), `--twin-gain-scale G` and `--twin-feedforward F` (how the
 //! checks' twins drive their plant, `checks::TwinDrive`; defaults 1 and 1),
-//! `--no-drive-spread` (leave out the third twin, `CheckSettings::drive_spread`).
+//! `--twin-drive soft` (the twins driven by `TwinDrive::SOFT`, the third twin by the
+//! default, as `scara identify --twin-drive soft`), `--no-drive-spread` (leave out the
+//! third twin, `CheckSettings::drive_spread`).
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -57,6 +59,20 @@ fn main() -> Result<(), IdentifyError> {
                     c.drive.feedforward_cutoff = v;
                 }
                 c.drive.validate()?;
+            }
+            "--twin-drive" => {
+                let v: String = parse(&arg, args.next())?;
+                let Some(c) = settings.fit.checks.as_mut() else {
+                    return Err(bad(&arg, "the fit runs no checks"));
+                };
+                // As `scara identify --twin-drive`: the third twin the other way.
+                let (drive, third) = match v.as_str() {
+                    "stiff" => (TwinDrive::default(), TwinDrive::SOFT),
+                    "soft" => (TwinDrive::SOFT, TwinDrive::default()),
+                    _ => return Err(bad(&arg, format!("{v:?} is neither stiff nor soft"))),
+                };
+                c.drive = drive;
+                c.drive_spread = c.drive_spread.map(|_| third);
             }
             "--no-drive-spread" => {
                 if let Some(c) = settings.fit.checks.as_mut() {
@@ -138,10 +154,12 @@ fn main() -> Result<(), IdentifyError> {
     }
     if let Some(c) = &settings.fit.checks {
         let d = TwinDrive::default();
-        if c.drive.gain_scale != d.gain_scale {
+        if c.drive == TwinDrive::SOFT && c.drive_spread.is_none_or(|s| s == d) {
+            command += " --twin-drive soft";
+        } else if c.drive.gain_scale != d.gain_scale {
             command += &format!(" --twin-gain-scale {}", c.drive.gain_scale);
         }
-        if c.drive.feedforward_cutoff != d.feedforward_cutoff {
+        if c.drive != TwinDrive::SOFT && c.drive.feedforward_cutoff != d.feedforward_cutoff {
             command += &format!(" --twin-feedforward {}", c.drive.feedforward_cutoff);
         }
         if c.drive_spread.is_none() {

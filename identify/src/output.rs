@@ -3,7 +3,7 @@
 use scara_models::FittedParams;
 use toml::{Table, Value};
 
-use crate::checks::Checks;
+use crate::checks::{Checks, TwinDrive};
 use crate::error::IdentifyError;
 use crate::params::PARAM_NAMES;
 use crate::report::FitReport;
@@ -21,7 +21,8 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
              widened by the fit's own error on a simulated twin of the logs where the checks \
              ran ([fit.checks]), the values corrected for that error where bias_corrected \
              (each parameter's uncorrected value beside it), and by drive_spread, the error of a \
-             twin driven by a softer loop less the twin's; a parameter the logs do not determine has determined = false and a reason"
+             third twin driven by another loop (third_twin_drive) less the twin's; a parameter \
+             the logs do not determine has determined = false and a reason"
                 .into(),
         ),
     );
@@ -234,6 +235,7 @@ fn checks_table(c: &Checks) -> Table {
     match &c.twin {
         Some(Ok(twin)) => {
             t.insert("twin_rms_tau".into(), floats(&twin.rms));
+            t.insert("twin_drive".into(), drive_table(&twin.drive));
         }
         Some(Err(why)) => {
             t.insert("twin".into(), Value::String(why.clone()));
@@ -243,8 +245,8 @@ fn checks_table(c: &Checks) -> Table {
     if let Some(r) = c.residual_ratio() {
         t.insert("residual_over_twin".into(), floats(&r));
     }
-    if let Some(r) = c.soft_residual_ratio() {
-        t.insert("residual_over_soft_twin".into(), floats(&r));
+    if let Some(r) = c.third_residual_ratio() {
+        t.insert("residual_over_third_twin".into(), floats(&r));
     }
     match &c.halves {
         Some(Ok(h)) => {
@@ -270,9 +272,10 @@ fn checks_table(c: &Checks) -> Table {
             None => {}
         }
         match &twin.drive_spread {
-            Some(Ok(soft)) => {
-                t.insert("drive_spread".into(), floats(&soft.error));
-                t.insert("soft_twin_rms_tau".into(), floats(&soft.rms));
+            Some(Ok(third)) => {
+                t.insert("drive_spread".into(), floats(&third.error));
+                t.insert("third_twin_rms_tau".into(), floats(&third.rms));
+                t.insert("third_twin_drive".into(), drive_table(&third.drive));
             }
             Some(Err(why)) => {
                 t.insert("drive_spread".into(), Value::String(why.clone()));
@@ -286,6 +289,18 @@ fn checks_table(c: &Checks) -> Table {
         Value::Boolean(c.widened_by_twin),
     );
     t
+}
+
+/// A twin's drive: its path correction's gains relative to the paper's PID, and its
+/// feedforward's cut-off relative to the position filter's.
+fn drive_table(d: &TwinDrive) -> Value {
+    let mut t = Table::new();
+    t.insert("gain_scale".into(), Value::Float(d.gain_scale));
+    t.insert(
+        "feedforward_cutoff".into(),
+        Value::Float(d.feedforward_cutoff),
+    );
+    Value::Table(t)
 }
 
 fn floats(v: &[f64]) -> Value {

@@ -413,7 +413,7 @@ fn a_residual_that_a_softer_driven_twin_leaves_too_is_not_taken_for_model_error(
     assert!(!residual(&checks.findings), "{:?}", checks.findings);
     assert!(residual(&checks.notes), "{:?}", checks.notes);
     assert!(checks.scale_factor > 1.0);
-    let soft = checks.soft_residual_ratio().unwrap();
+    let soft = checks.third_residual_ratio().unwrap();
     let stiff = checks.residual_ratio().unwrap();
     let t = CheckSettings::default().thresholds.residual_ratio;
     assert!(
@@ -437,7 +437,7 @@ fn a_residual_that_a_softer_driven_twin_leaves_too_is_not_taken_for_model_error(
     let back: FittedParams = toml::from_str(&text).unwrap();
     let table = back.fit.as_ref().unwrap()["checks"].as_table().unwrap();
     assert!(!table["notes"].as_array().unwrap().is_empty());
-    assert!(table.get("residual_over_soft_twin").is_some());
+    assert!(table.get("residual_over_third_twin").is_some());
 
     // Without the third twin, the same residual is a finding of model error.
     let without = report_of(

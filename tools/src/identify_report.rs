@@ -98,10 +98,12 @@ pub(crate) fn checks_summary(report: &FitReport) -> String {
                 Some(r) => format!("{:.2} / {:.2} times", r[0], r[1]),
                 None => "not compared with".to_owned(),
             },
-            match c.soft_residual_ratio() {
+            match c.third_residual_ratio() {
                 Some(r) => format!(
-                    ", {:.2} / {:.2} times on the softer-driven twin's",
-                    r[0], r[1]
+                    ", {:.2} / {:.2} times on the twin driven by {}",
+                    r[0],
+                    r[1],
+                    c.third_loop_words().unwrap_or("another loop")
                 ),
                 None => String::new(),
             }
@@ -335,8 +337,12 @@ fn checks_markdown(report: &FitReport) -> String {
         s += "\nNo model error found.\n";
     }
     if !c.notes.is_empty() {
-        s += "\nNot taken for model error (a twin driven by a softer loop shows as much; the \
-              loop that wrote the log is not known to the fit):\n\n";
+        let _ = writeln!(
+            s,
+            "\nNot taken for model error (a twin driven by {} shows as much; the loop that \
+             wrote the log is not known to the fit):\n",
+            c.third_loop_words().unwrap_or("another loop")
+        );
         for f in &c.notes {
             let _ = writeln!(s, "- {}: {}", f.kind.name(), f.message);
         }
@@ -361,11 +367,13 @@ fn checks_markdown(report: &FitReport) -> String {
             "| residual on the simulated twin (N·m) | {:.5} | {:.5} |",
             t.rms[0], t.rms[1]
         );
-        if let Some(soft) = t.soft() {
+        if let Some(third) = t.third() {
             let _ = writeln!(
                 s,
-                "| residual on the twin driven by a softer loop (N·m) | {:.5} | {:.5} |",
-                soft.rms[0], soft.rms[1]
+                "| residual on the twin driven by {} (N·m) | {:.5} | {:.5} |",
+                third.loop_words(),
+                third.rms[0],
+                third.rms[1]
             );
         }
     }
@@ -439,10 +447,14 @@ fn checks_markdown(report: &FitReport) -> String {
               the fit's error there is known).\n";
         if let Some(Ok(t)) = &c.twin {
             match &t.drive_spread {
-                Some(Ok(_)) => {
-                    s += "A third twin, driven by a softer loop than the paper's PID, measured \
-                          how much that error depends on the loop that wrote the log (unknown to \
-                          the fit); the difference is added in quadrature as well.\n";
+                Some(Ok(third)) => {
+                    let _ = writeln!(
+                        s,
+                        "A third twin, driven by {} than the first, measured how much that \
+                         error depends on the loop that wrote the log (unknown to the fit); the \
+                         difference is added in quadrature as well.",
+                        third.loop_words()
+                    );
                 }
                 Some(Err(why)) => {
                     let _ = writeln!(s, "No third twin: {why}.");

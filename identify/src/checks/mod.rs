@@ -142,6 +142,8 @@ impl CheckSettings {
 /// What the twin showed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TwinCheck {
+    /// How it (and the bias correction's second twin) drove its plant.
+    pub drive: TwinDrive,
     /// The fit of the twin.
     pub estimate: Estimate,
     /// Its status.
@@ -168,20 +170,25 @@ pub struct TwinCheck {
 impl TwinCheck {
     /// The drive spread of parameter `k`: 0 where the third twin did not run.
     pub fn spread(&self, k: usize) -> f64 {
-        self.soft()
+        self.third()
             .and_then(|s| s.error.get(k).copied())
             .unwrap_or(0.0)
     }
 
     /// The third twin, where it ran.
-    pub fn soft(&self) -> Option<&DriveSpread> {
+    pub fn third(&self) -> Option<&DriveSpread> {
         self.drive_spread.as_ref()?.as_ref().ok()
     }
 }
 
-/// What the third twin, driven by a softer loop, showed.
+/// What the third twin, driven by another loop ([`CheckSettings::drive_spread`]), showed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DriveSpread {
+    /// How it drove its plant.
+    pub drive: TwinDrive,
+    /// Whether its loop is softer than the first twin's (lower gains, or the same gains and
+    /// a wider feedforward); otherwise stiffer.
+    pub softer: bool,
     /// The third twin's error less the first one's, per parameter (report order): the
     /// uncertainty of the method's error that the unknown loop leaves.
     pub error: Vec<f64>,
@@ -190,6 +197,17 @@ pub struct DriveSpread {
     pub rms: [f64; 2],
     /// Where its residual lies.
     pub regimes: [RegimeShares; 2],
+}
+
+impl DriveSpread {
+    /// Its loop in words: "a softer loop" or "a stiffer loop".
+    pub fn loop_words(&self) -> &'static str {
+        if self.softer {
+            "a softer loop"
+        } else {
+            "a stiffer loop"
+        }
+    }
 }
 
 /// The bias correction (a parametric bootstrap iterated once): the first twin, written
@@ -346,8 +364,8 @@ pub struct Checks {
     pub widened_by_twin: bool,
     /// Findings of model error.
     pub findings: Vec<Finding>,
-    /// What the residual checks saw beyond the twin's that the third twin, driven by a
-    /// softer loop, also shows ([`CheckSettings::drive_spread`]): the method's error under
+    /// What the residual checks saw beyond the twin's that the third twin, driven by
+    /// another loop, also shows ([`CheckSettings::drive_spread`]): the method's error under
     /// a loop the fit does not know may account for it, so it is not taken for model
     /// error; the intervals are still widened for it, and the friction law's shape flagged.
     pub notes: Vec<Finding>,
@@ -359,11 +377,19 @@ impl Checks {
         !self.findings.is_empty()
     }
 
-    /// Residual RMS over the third twin's (driven by a softer loop) per joint, where it ran.
-    pub fn soft_residual_ratio(&self) -> Option<[f64; 2]> {
+    /// The third twin's loop in words ([`DriveSpread::loop_words`]), where it ran.
+    pub fn third_loop_words(&self) -> Option<&'static str> {
+        match &self.twin {
+            Some(Ok(t)) => t.third().map(DriveSpread::loop_words),
+            _ => None,
+        }
+    }
+
+    /// Residual RMS over the third twin's (driven by another loop) per joint, where it ran.
+    pub fn third_residual_ratio(&self) -> Option<[f64; 2]> {
         match &self.twin {
             Some(Ok(t)) => {
-                let s = t.soft()?;
+                let s = t.third()?;
                 Some([0, 1].map(|i| self.rms[i] / s.rms[i].max(f64::MIN_POSITIVE)))
             }
             _ => None,
@@ -583,7 +609,12 @@ pub fn check(
                 let (twins, fit, error) =
                     fit_twin(&fitted, &values, &drive, settings.seed, "third twin")?;
                 let (rms, regimes) = residual_figures(&twins, &fit, "third twin")?;
+                let first = &settings.drive;
                 Ok(DriveSpread {
+                    drive,
+                    softer: drive.gain_scale < first.gain_scale
+                        || (drive.gain_scale == first.gain_scale
+                            && drive.feedforward_cutoff > first.feedforward_cutoff),
                     error: error.iter().zip(&raw).map(|(e, b0)| e - b0).collect(),
                     rms,
                     regimes,
@@ -591,6 +622,7 @@ pub fn check(
             },
         );
         Ok(TwinCheck {
+            drive: settings.drive,
             // On segments, the twin's error less what the segments' own noise explains.
             error: fit
                 .parameters
@@ -662,7 +694,8 @@ pub fn check(
         let Some(Ok(tw)) = &checks.twin else {
             unreachable!("a ratio needs a twin")
         };
-        let soft = tw.soft();
+        let third = tw.third();
+        let other = third.map_or("", DriveSpread::loop_words);
         for i in 0..2 {
             if ratio[i] > t.residual_ratio {
                 let seen = format!(
@@ -674,22 +707,22 @@ pub fn check(
                     tw.rms[i],
                     checks.noise_floor[i]
                 );
-                let softer =
-                    soft.map(|s| (s.rms[i], checks.rms[i] / s.rms[i].max(f64::MIN_POSITIVE)));
-                let (into, message) = match softer {
+                let beside =
+                    third.map(|s| (s.rms[i], checks.rms[i] / s.rms[i].max(f64::MIN_POSITIVE)));
+                let (into, message) = match beside {
                     Some((floor, r)) if r <= t.residual_ratio => (
                         &mut checks.notes,
                         format!(
-                            "{seen}, but within what it leaves on a twin driven by a softer \
-                             loop ({floor:.4} N·m, {r:.1} times): the loop that wrote the log, \
-                             which the fit does not know, may account for it"
+                            "{seen}, but within what it leaves on a twin driven by {other} \
+                             ({floor:.4} N·m, {r:.1} times): the loop that wrote the log, which \
+                             the fit does not know, may account for it"
                         ),
                     ),
                     Some((floor, r)) => (
                         &mut checks.findings,
                         format!(
-                            "{seen}, and {r:.1} times what it leaves on a twin driven by a \
-                             softer loop ({floor:.4} N·m)"
+                            "{seen}, and {r:.1} times what it leaves on a twin driven by \
+                             {other} ({floor:.4} N·m)"
                         ),
                     ),
                     None => (&mut checks.findings, seen),
@@ -703,20 +736,20 @@ pub fn check(
         }
         for i in 0..2 {
             let (real, twin) = (&checks.regimes[i], &tw.regimes[i]);
-            let softer = soft.map(|s| &s.regimes[i]);
-            for (name, r, w, w_soft, events) in [
+            let beside = third.map(|s| &s.regimes[i]);
+            for (name, r, w, w_third, events) in [
                 (
                     "at rest",
                     real.rest,
                     twin.rest,
-                    softer.map(|s| s.rest),
+                    beside.map(|s| s.rest),
                     real.dwells.min(twin.dwells),
                 ),
                 (
                     "near velocity reversals",
                     real.reversal,
                     twin.reversal,
-                    softer.map(|s| s.reversal),
+                    beside.map(|s| s.reversal),
                     real.reversals.min(twin.reversals),
                 ),
             ] {
@@ -732,22 +765,18 @@ pub fn check(
                         100.0 * r.1,
                         100.0 * w.0
                     );
-                    let (into, message) = match w_soft {
+                    let (into, message) = match w_third {
                         Some(ws) if r.0 <= t.concentration_ratio * ws.0 => (
                             &mut checks.notes,
                             format!(
-                                "{seen}, but on a twin driven by a softer loop {:.0} %: the loop \
-                                 that wrote the log, which the fit does not know, may account \
-                                 for it",
+                                "{seen}, but on a twin driven by {other} {:.0} %: the loop that \
+                                 wrote the log, which the fit does not know, may account for it",
                                 100.0 * ws.0
                             ),
                         ),
                         Some(ws) => (
                             &mut checks.findings,
-                            format!(
-                                "{seen}, on a twin driven by a softer loop {:.0} %",
-                                100.0 * ws.0
-                            ),
+                            format!("{seen}, on a twin driven by {other} {:.0} %", 100.0 * ws.0),
                         ),
                         None => (&mut checks.findings, seen),
                     };
@@ -922,7 +951,7 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         .findings
         .iter()
         .any(|f| f.kind == CheckKind::Residual);
-    // A residual above the twin's that the softer-driven twin accounts for: the intervals
+    // A residual above the twin's that the third twin accounts for: the intervals
     // are widened and the law's shape flagged as for model error, but for the method's
     // error under an unknown loop.
     let (excess, excess_words) = if residual_finding {
@@ -930,11 +959,15 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
     } else {
         (FlagKind::MethodError, "method error")
     };
-    let beside_softer = if residual_finding {
-        ""
+    // The third twin's loop in words.
+    let other = checks.third_loop_words().unwrap_or("another loop");
+    let beside_third = if residual_finding {
+        String::new()
     } else {
-        " (within what it leaves on a twin driven by a softer loop: the loop that wrote the \
-         log, or the model, differs from the twin's)"
+        format!(
+            " (within what it leaves on a twin driven by {other}: the loop that wrote the \
+             log, or the model, differs from the twin's)"
+        )
     };
     // Which parameters sit on a bound (at the corrected values; the widening below does
     // not move them).
@@ -1106,8 +1139,8 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
                 };
                 let reason = if spread(k) != 0.0 {
                     format!(
-                        "{reason} (a twin driven by a softer loop errs by {} of the value more \
-                         or less: the loop that wrote the log matters)",
+                        "{reason} (a twin driven by {other} errs by {} of the value more or \
+                         less: the loop that wrote the log matters)",
                         percent(flags::relative_error(p.value, spread(k).abs()))
                     )
                 } else {
@@ -1125,7 +1158,7 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
                 excess,
                 format!(
                     "{excess_words}: with its interval widened {:.2} times for the residual \
-                     above the twin's{beside_softer}, its standard error is {} of the value",
+                     above the twin's{beside_third}, its standard error is {} of the value",
                     checks.scale_factor,
                     percent(flags::relative_error(p.value, total))
                 ),
@@ -1159,7 +1192,7 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
                 excess,
                 format!(
                     "{excess_words}: the log's residual is {:.2} times what the fit leaves on \
-                     its simulated twin{beside_softer}, and {} shapes the friction law, which \
+                     its simulated twin{beside_third}, and {} shapes the friction law, which \
                      takes up what the model lacks: its value is the fit's, not the robot's",
                     checks.scale_factor, p.name
                 ),
