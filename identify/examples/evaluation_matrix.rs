@@ -120,7 +120,7 @@ fn main() -> Result<(), IdentifyError> {
             other => {
                 return Err(bad(
                     other,
-                    "unknown option (--robots, --classes, --seed, --threads, --out, --no-refine, --no-shooting, --window, --offset, --twin-gain-scale, --twin-feedforward, --no-drive-spread, --list)",
+                    "unknown option (--robots, --classes, --seed, --threads, --out, --no-refine, --no-shooting, --window, --offset, --twin-gain-scale, --twin-feedforward, --twin-drive, --no-drive-spread, --list)",
                 ))
             }
         }

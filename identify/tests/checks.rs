@@ -396,6 +396,10 @@ fn a_twin_driven_by_a_softer_loop_widens_what_the_loop_leaves_uncertain() {
     let back: FittedParams = toml::from_str(&text).unwrap();
     let checks = back.fit.as_ref().unwrap()["checks"].as_table().unwrap();
     assert!(checks.get("drive_spread").unwrap().as_array().is_some());
+    // And both drives.
+    let gain = |key: &str| checks[key]["gain_scale"].as_float();
+    assert_eq!(gain("twin_drive"), Some(TwinDrive::default().gain_scale));
+    assert_eq!(gain("third_twin_drive"), Some(TwinDrive::SOFT.gain_scale));
 }
 
 #[test]

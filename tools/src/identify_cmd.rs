@@ -7,11 +7,10 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector2;
-use scara_identify::checks::TwinDrive;
 use scara_identify::{
     demo_truth, design, fitted_params, fitted_toml, identify, standard_excitation, synthesize,
-    CheckSettings, ColumnMap, CurrentScaling, ExciteSettings, ExperimentLog, FitSettings,
-    Identification, LogOptions, RefineSettings, ShootingSettings, SynthSettings, TorqueComparison,
+    ColumnMap, CurrentScaling, ExciteSettings, ExperimentLog, FitSettings, Identification,
+    LogOptions, RefineSettings, ShootingSettings, SynthSettings, TorqueComparison,
 };
 use scara_models::{ControlLaw, GaussianForm, Pid, RobotParams};
 
@@ -86,13 +85,6 @@ pub struct IdentifyArgs {
     /// its sample period.
     #[arg(long, value_name = "SECONDS")]
     pub drive_period: Option<f64>,
-    /// How the checks' simulated twin of each log drives its plant: `stiff`, a path
-    /// correction as stiff as the paper's PID (for logs of such loops), or `soft`, a fifth
-    /// of that stiffness with a wider feedforward (for logs of softer PID, model-based or
-    /// robust loops: MPD, NRC). The third twin is driven the other way, and the difference
-    /// between the two twins' errors widens every interval either way.
-    #[arg(long, value_enum, default_value_t = TwinLoop::Stiff)]
-    pub twin_drive: TwinLoop,
     /// With --refine: the experiment's PID proportional gains (default: the paper's 120,95).
     #[arg(
         long,
@@ -120,25 +112,6 @@ pub struct IdentifyArgs {
         requires = "refine"
     )]
     pub kd: Option<Vec<f64>>,
-}
-
-/// The loop the checks' twin is driven by (`--twin-drive`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum TwinLoop {
-    /// As stiff as the paper's PID.
-    Stiff,
-    /// A fifth of that stiffness, the feedforward low-passed at four times the cut-off.
-    Soft,
-}
-
-impl TwinLoop {
-    /// The checks' first twin's drive and the third twin's.
-    fn drives(self) -> (TwinDrive, TwinDrive) {
-        match self {
-            TwinLoop::Stiff => (TwinDrive::default(), TwinDrive::SOFT),
-            TwinLoop::Soft => (TwinDrive::SOFT, TwinDrive::default()),
-        }
-    }
 }
 
 /// Which output-error refinement `--refine` runs.
@@ -285,14 +258,7 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
     } else {
         None
     };
-    let (drive, third) = args.twin_drive.drives();
-    let defaults = FitSettings::default();
     let settings = FitSettings {
-        checks: defaults.checks.map(|c| CheckSettings {
-            drive,
-            drive_spread: c.drive_spread.map(|_| third),
-            ..c
-        }),
         position_cutoff: args.position_cutoff,
         torque_cutoff: args.torque_cutoff,
         refine,
@@ -302,7 +268,7 @@ pub fn run_identify(args: &IdentifyArgs) -> Result<()> {
             control_period: args.drive_period,
             ..ShootingSettings::default()
         }),
-        ..defaults
+        ..FitSettings::default()
     };
     let bar = spinner("prepare");
     let progress = |stage: &str, fraction: f64| {
