@@ -180,6 +180,40 @@ fn a_friction_level_on_its_bound_flags_the_shape_of_the_law_it_sits_in() {
         .all(|p| !says(p, "the friction law is fitted against")));
 }
 
+#[test]
+fn m2_on_its_bound_flags_the_masses_that_take_it_up() {
+    // Seed 3, robot 1 of pid-soft-gentle: the fit puts m2 on its bound and m4 takes it
+    // up, 9 % high with an interval (twins and all) that misses the truth.
+    let e = generate(&class("pid-soft-gentle"), 1, 3).unwrap();
+    let truth = scara_identify::evaluation::classes::true_values(&e.truth, &e.class.mismatch);
+    let report = report_of(&e.log, &FitSettings::default());
+    let m2 = report.parameter("m2").unwrap();
+    assert!(m2.at_bound, "m2 = {} ± {}", m2.value, m2.std_error);
+    let m4 = report.parameter("m4").unwrap();
+    let t = truth[scara_identify::Parameter::M4.index()].unwrap();
+    assert!(
+        !(m4.ci95.0 <= t && t <= m4.ci95.1),
+        "{:?} holds {t}",
+        m4.ci95
+    );
+    let against = |p: &ParameterEstimate| says(p, "m2 sits on it");
+    for name in ["m1", "m4"] {
+        let p = report.parameter(name).unwrap();
+        let reason = p.reason.as_deref().unwrap_or("");
+        assert!(
+            !p.determined && against(p) && FlagKind::of_reason(reason).contains(&FlagKind::AtBound),
+            "{name}: {reason}"
+        );
+    }
+    // The friction parameters keep what the other rules say of them.
+    for name in ["fc1", "fc2", "fs1", "fv1"] {
+        assert!(!against(report.parameter(name).unwrap()), "{name}");
+    }
+    // Where m2 is free, the rule is silent.
+    let free = fit("baseline-synth", 0, &rules_only());
+    assert!(free.parameters.iter().all(|p| !against(p)));
+}
+
 /// The fit of robot 0 of a class, with its log `seconds` long.
 fn fit_long(class_name: &str, seconds: f64, settings: &FitSettings) -> FitReport {
     let mut spec = class(class_name);

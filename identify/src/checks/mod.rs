@@ -36,7 +36,8 @@
 //!    reversal Gaussian's width is `ωs` times `d` and `c`: the law is then a step at rest,
 //!    its levels fitted to it); and the friction law's shape where one of its levels
 //!    (`fc`, `fv ≥ 0`, `fs ≥ fc`) sits on its bound, so that the fit is constrained there
-//!    and the curvature behind the other intervals is not that of the data's optimum.
+//!    and the curvature behind the other intervals is not that of the data's optimum; and,
+//!    for the same reason, `m1` and `m4` where `m2` sits on its bound.
 //!
 //! Findings of model error (3, and 2 where any parameter disagrees) are stated in the
 //! report, the notes beside them; a residual above the twin's by a factor `S` beyond the
@@ -991,6 +992,15 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
         .filter(|((p, _), &on)| on && friction_level(p.parameter))
         .filter_map(|((p, b), _)| Some((p.name, b.as_ref()?.2.as_str())))
         .collect();
+    // m2 on its bound, with the bound's words: the masses beside it are then fitted in a
+    // corner too (m1 on its bound is not: it enters the torques weakly, through c1²).
+    let m2_cornered: Option<&str> = report
+        .parameters
+        .iter()
+        .zip(&bounds)
+        .zip(&on_bound)
+        .find(|((p, _), &on)| on && p.parameter == Parameter::M2)
+        .and_then(|((_, b), _)| Some(b.as_ref()?.2.as_str()));
     for (k, p) in report.parameters.iter_mut().enumerate() {
         let se = p.statistical_error;
         let shapes_law = friction_shape(p.parameter);
@@ -1073,6 +1083,18 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
                     ),
                 ));
             }
+        }
+        if let (Some(words), Parameter::M1 | Parameter::M4) = (m2_cornered, p.parameter) {
+            // The log would move m2 past its bound; the other masses take up what it would.
+            reasons.push((
+                FlagKind::AtBound,
+                format!(
+                    "at a bound: the masses are fitted against {words} (m2 sits on it), so {} \
+                     takes up what the log would give m2 past that bound, and its interval, \
+                     from the curvature at a constrained point, does not hold",
+                    p.name
+                ),
+            ));
         }
         if flags::too_uncertain(p.value, se, t.relative_error) {
             let accel = if matches!(p.parameter, Parameter::M1 | Parameter::M2 | Parameter::M4) {
