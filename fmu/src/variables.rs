@@ -328,7 +328,7 @@ pub const fn enumeration_parameter<M, E: Enumeration>(
 /// `plant.friction`), whose type is a domain enum implementing [`Enumeration`]: the
 /// enumeration type, its items and the accessors all follow from the field.
 ///
-/// ```ignore
+/// ```text
 /// enumeration!("friction_model", "Friction law acting on the joints", plant.friction),
 /// ```
 macro_rules! enumeration {

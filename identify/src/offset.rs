@@ -80,11 +80,9 @@ pub fn fit_offset(
         checks: None,
         ..settings.clone()
     };
-    let dt = logs
-        .first()
-        .map(ExperimentLog::sample_period)
-        .ok_or_else(|| IdentifyError::setting("logs", "at least one log needed"))?;
-    let block = ((settings.covariance_block / dt).round() as usize).max(1);
+    if logs.is_empty() {
+        return Err(IdentifyError::setting("logs", "at least one log needed"));
+    }
     let mut value = [0.0; 2];
     let mut std_error = [f64::INFINITY; 2];
     // The previous round's offset and residual mean, for the secant step.
@@ -94,7 +92,7 @@ pub fn fit_offset(
         let shifted: Vec<ExperimentLog> = logs.iter().map(|l| without_offset(l, value)).collect();
         let mut data = Dataset::prepare(&shifted, robot, &inner)?;
         let report = fit_with_progress(&mut data, &inner, &|_, _| {});
-        let mean = data.residual_mean(&report.estimate, block);
+        let mean = data.residual_mean(&report.estimate, settings.covariance_block);
         let done = (0..2).all(|i| mean[i].0.abs() <= STOP_SHARE * mean[i].1 || mean[i].0 == 0.0);
         let at = value;
         for i in 0..2 {

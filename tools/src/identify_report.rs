@@ -367,13 +367,11 @@ fn checks_markdown(report: &FitReport) -> String {
             "| residual on the simulated twin (N·m) | {:.5} | {:.5} |",
             t.rms[0], t.rms[1]
         );
-        if let Some(third) = t.third() {
+        if let (Some(third), Some(words)) = (t.third(), t.third_loop_words()) {
             let _ = writeln!(
                 s,
                 "| residual on the twin driven by {} (N·m) | {:.5} | {:.5} |",
-                third.loop_words(),
-                third.rms[0],
-                third.rms[1]
+                words, third.rms[0], third.rms[1]
             );
         }
     }
@@ -447,13 +445,13 @@ fn checks_markdown(report: &FitReport) -> String {
               the fit's error there is known).\n";
         if let Some(Ok(t)) = &c.twin {
             match &t.drive_spread {
-                Some(Ok(third)) => {
+                Some(Ok(_)) => {
                     let _ = writeln!(
                         s,
                         "A third twin, driven by {} than the first, measured how much that \
                          error depends on the loop that wrote the log (unknown to the fit); the \
                          difference is added in quadrature as well.",
-                        third.loop_words()
+                        t.third_loop_words().unwrap_or("another loop")
                     );
                 }
                 Some(Err(why)) => {

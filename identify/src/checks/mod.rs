@@ -180,6 +180,21 @@ impl TwinCheck {
     pub fn third(&self) -> Option<&DriveSpread> {
         self.drive_spread.as_ref()?.as_ref().ok()
     }
+
+    /// The third twin's loop in words, where it ran: "a softer loop" where it is softer
+    /// than this twin's (lower gains, or the same gains and a wider feedforward),
+    /// otherwise "a stiffer loop".
+    pub fn third_loop_words(&self) -> Option<&'static str> {
+        let (third, first) = (self.third()?.drive, self.drive);
+        let softer = third.gain_scale < first.gain_scale
+            || (third.gain_scale == first.gain_scale
+                && third.feedforward_cutoff > first.feedforward_cutoff);
+        Some(if softer {
+            "a softer loop"
+        } else {
+            "a stiffer loop"
+        })
+    }
 }
 
 /// What the third twin, driven by another loop ([`CheckSettings::drive_spread`]), showed.
@@ -187,9 +202,6 @@ impl TwinCheck {
 pub struct DriveSpread {
     /// How it drove its plant.
     pub drive: TwinDrive,
-    /// Whether its loop is softer than the first twin's (lower gains, or the same gains and
-    /// a wider feedforward); otherwise stiffer.
-    pub softer: bool,
     /// The third twin's error less the first one's, per parameter (report order): the
     /// uncertainty of the method's error that the unknown loop leaves.
     pub error: Vec<f64>,
@@ -198,17 +210,6 @@ pub struct DriveSpread {
     pub rms: [f64; 2],
     /// Where its residual lies.
     pub regimes: [RegimeShares; 2],
-}
-
-impl DriveSpread {
-    /// Its loop in words: "a softer loop" or "a stiffer loop".
-    pub fn loop_words(&self) -> &'static str {
-        if self.softer {
-            "a softer loop"
-        } else {
-            "a stiffer loop"
-        }
-    }
 }
 
 /// The bias correction (a parametric bootstrap iterated once): the first twin, written
@@ -378,10 +379,10 @@ impl Checks {
         !self.findings.is_empty()
     }
 
-    /// The third twin's loop in words ([`DriveSpread::loop_words`]), where it ran.
+    /// The third twin's loop in words ([`TwinCheck::third_loop_words`]), where it ran.
     pub fn third_loop_words(&self) -> Option<&'static str> {
         match &self.twin {
-            Some(Ok(t)) => t.third().map(DriveSpread::loop_words),
+            Some(Ok(t)) => t.third_loop_words(),
             _ => None,
         }
     }
@@ -501,10 +502,7 @@ pub fn check(
     }
     let rms = data.residual_rms(&report.estimate);
     let regimes = data.regime_shares(&report.estimate);
-    let block = logs.first().map_or(1, |l| {
-        ((fit_settings.covariance_block / l.sample_period()).round() as usize).max(1)
-    });
-    let mean = data.residual_mean(&report.estimate, block);
+    let mean = data.residual_mean(&report.estimate, fit_settings.covariance_block);
 
     let values: Vec<f64> = report.parameters.iter().map(|p| p.value).collect();
     // On a long log, the twins are of evenly spaced segments of it.
@@ -610,12 +608,8 @@ pub fn check(
                 let (twins, fit, error) =
                     fit_twin(&fitted, &values, &drive, settings.seed, "third twin")?;
                 let (rms, regimes) = residual_figures(&twins, &fit, "third twin")?;
-                let first = &settings.drive;
                 Ok(DriveSpread {
                     drive,
-                    softer: drive.gain_scale < first.gain_scale
-                        || (drive.gain_scale == first.gain_scale
-                            && drive.feedforward_cutoff > first.feedforward_cutoff),
                     error: error.iter().zip(&raw).map(|(e, b0)| e - b0).collect(),
                     rms,
                     regimes,
@@ -696,7 +690,7 @@ pub fn check(
             unreachable!("a ratio needs a twin")
         };
         let third = tw.third();
-        let other = third.map_or("", DriveSpread::loop_words);
+        let other = tw.third_loop_words().unwrap_or("");
         for i in 0..2 {
             if ratio[i] > t.residual_ratio {
                 let seen = format!(

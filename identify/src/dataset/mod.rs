@@ -548,11 +548,15 @@ impl Dataset {
 
     /// Per joint, the weighted mean of the filtered-torque residual of estimate `e` under
     /// the fit's current weights (rows at rest weigh 0, outliers their Huber weight), with
-    /// its standard error from the means of consecutive blocks of `block` rows (the
-    /// residual is correlated over the filters' length): `(mean, standard error)` (N·m).
-    /// A torque offset the model lacks shows here; [`crate::offset`] fits it.
-    pub fn residual_mean(&self, e: &Estimate, block: usize) -> [(f64, f64); 2] {
-        let block = block.max(1);
+    /// its standard error from the means of consecutive blocks of `block_seconds` (at the
+    /// first log's sample period; the residual is correlated over the filters' length):
+    /// `(mean, standard error)` (N·m). A torque offset the model lacks shows here;
+    /// [`crate::offset`] fits it.
+    pub fn residual_mean(&self, e: &Estimate, block_seconds: f64) -> [(f64, f64); 2] {
+        let block = self
+            .logs
+            .first()
+            .map_or(1, |l| ((block_seconds / l.dt).round() as usize).max(1));
         let mut weights = self.weights();
         // Per joint, each block's (Σ w r, Σ w).
         let mut blocks: [Vec<(f64, f64)>; 2] = [Vec::new(), Vec::new()];
