@@ -583,6 +583,7 @@ fn metrics_compute_as_defined_on_a_hand_made_case() {
                 } else {
                     Vec::new()
                 }),
+                twin: None,
             }),
         })
         .collect();
@@ -752,6 +753,24 @@ fn a_small_matrix_runs_end_to_end_and_renders() {
     let records: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
     assert_eq!(records.len(), 5 * 2 * 13);
     assert!(records.iter().all(|r| r.len() == columns));
+    // The separable fit's rows carry the checks' twin error and drive spread, and a
+    // statistical error no larger than the widened one; the refinement's (no checks) none.
+    let head = reader.headers().unwrap().clone();
+    let col = |name: &str| head.iter().position(|h| h == name).unwrap();
+    let (method, twin, spread) = (col("method"), col("twin_error"), col("drive_spread"));
+    let (se, stat) = (col("std_error"), col("statistical_error"));
+    for r in &records {
+        let number = |c: usize| r[c].parse::<f64>().unwrap();
+        assert!(number(stat) <= number(se) * (1.0 + 1e-12), "{r:?}");
+        if &r[method] == "separable" {
+            assert!(
+                number(twin).is_finite() && number(spread).is_finite(),
+                "{r:?}"
+            );
+        } else {
+            assert!(r[twin].is_empty() && r[spread].is_empty(), "{r:?}");
+        }
+    }
     let _ = CONTROL_PERIOD;
 }
 

@@ -361,13 +361,16 @@ fn csv_field(s: &str) -> String {
 
 /// One row per (class, method, log, parameter): truth, estimate, standard error,
 /// interval, whether it covers the truth, relative error, bound and flag, and the log's
-/// status, fit time, residuals and σ-floor. Logs without a fit give one row with the
-/// reason in `status`.
+/// status, fit time, residuals, σ-floor and findings of model error; then the statistical
+/// standard error (before the checks widened it), the value before the twins' correction,
+/// the twin's error and the third twin's drive spread (empty where the checks' twin did
+/// not run). Logs without a fit give one row with the reason in `status`.
 pub fn csv(result: &MatrixResult) -> String {
     let mut out = String::from(
         "class,method,robot,file,parameter,truth,estimate,std_error,ci95_low,ci95_high,covers,\
          relative_error,at_bound,flagged,reason,status,fit_seconds,rms1,rms2,rms_truth1,\
-         rms_truth2,sigma_floor,model_error\n",
+         rms_truth2,sigma_floor,model_error,statistical_error,uncorrected,twin_error,\
+         drive_spread\n",
     );
     let num = |x: f64| format!("{x:.9e}");
     for run in &result.runs {
@@ -382,7 +385,7 @@ pub fn csv(result: &MatrixResult) -> String {
             let fit = match &log.fit {
                 Ok(f) => f,
                 Err(why) => {
-                    let _ = writeln!(out, "{head},,,,,,,,,,,,{},,,,,,,", csv_field(why));
+                    let _ = writeln!(out, "{head},,,,,,,,,,,,{},,,,,,,,,,,", csv_field(why));
                     continue;
                 }
             };
@@ -408,9 +411,14 @@ pub fn csv(result: &MatrixResult) -> String {
                     ),
                     None => (String::new(), String::new(), String::new()),
                 };
+                let uncorrected = p.uncorrected.map_or(String::new(), num);
+                let (twin_error, spread) = match fit.twin.as_ref().and_then(|t| t.get(k)) {
+                    Some((e, s)) => (num(*e), num(*s)),
+                    None => (String::new(), String::new()),
+                };
                 let _ = writeln!(
                     out,
-                    "{head},{},{truth},{},{},{},{},{inside},{rel},{},{},{},{},{:.4},{},{},{t1},{t2},{},{model_error}",
+                    "{head},{},{truth},{},{},{},{},{inside},{rel},{},{},{},{},{:.4},{},{},{t1},{t2},{},{model_error},{},{},{},{}",
                     p.name,
                     num(p.value),
                     num(p.std_error),
@@ -424,6 +432,10 @@ pub fn csv(result: &MatrixResult) -> String {
                     num(fit.rms[0]),
                     num(fit.rms[1]),
                     num(fit.floor),
+                    num(p.statistical_error),
+                    uncorrected,
+                    twin_error,
+                    spread,
                 );
             }
         }

@@ -212,12 +212,14 @@ fn fit_outcome(
         floor,
         refine_iterations: None,
         model_error: model_error_kinds(&report),
+        twin: twin_errors(&report),
     };
     // A refinement's outcome: it runs outside `identify` here, so its report has no
     // checks.
     let refined_outcome =
         |r: crate::report::FitReport, refine_iterations: Option<u64>, seconds: f64| FitOutcome {
             model_error: model_error_kinds(&r),
+            twin: twin_errors(&r),
             status: r.status.name(),
             refine_iterations,
             seconds,
@@ -271,6 +273,20 @@ fn model_error_kinds(report: &crate::report::FitReport) -> Option<Vec<String>> {
             .map(|f| f.kind.name().to_owned())
             .collect(),
     )
+}
+
+/// The twin's error and the drive spread per parameter, where the checks' twin ran.
+fn twin_errors(report: &crate::report::FitReport) -> Option<Vec<(f64, f64)>> {
+    match &report.checks.as_ref()?.twin {
+        Some(Ok(t)) => Some(
+            t.error
+                .iter()
+                .enumerate()
+                .map(|(k, e)| (*e, t.spread(k)))
+                .collect(),
+        ),
+        _ => None,
+    }
 }
 
 fn job(class: &ClassSpec, robot: usize, settings: &MatrixSettings) -> JobResult {
