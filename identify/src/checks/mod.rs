@@ -690,6 +690,7 @@ pub fn check(
             unreachable!("a ratio needs a twin")
         };
         let third = tw.third();
+        let third_ratio = checks.third_residual_ratio();
         let other = tw.third_loop_words().unwrap_or("");
         for i in 0..2 {
             if ratio[i] > t.residual_ratio {
@@ -702,29 +703,24 @@ pub fn check(
                     tw.rms[i],
                     checks.noise_floor[i]
                 );
-                let beside =
-                    third.map(|s| (s.rms[i], checks.rms[i] / s.rms[i].max(f64::MIN_POSITIVE)));
-                let (into, message) = match beside {
-                    Some((floor, r)) if r <= t.residual_ratio => (
-                        &mut checks.notes,
-                        format!(
-                            "{seen}, but within what it leaves on a twin driven by {other} \
-                             ({floor:.4} N·m, {r:.1} times): the loop that wrote the log, which \
-                             the fit does not know, may account for it"
+                let beside = third.zip(third_ratio).map(|(s, r)| {
+                    let (floor, r) = (s.rms[i], r[i]);
+                    Beside {
+                        within: r <= t.residual_ratio,
+                        note: format!(
+                            ", but within what it leaves on a twin driven by {other} \
+                             ({floor:.4} N·m, {r:.1} times)"
                         ),
-                    ),
-                    Some((floor, r)) => (
-                        &mut checks.findings,
-                        format!(
-                            "{seen}, and {r:.1} times what it leaves on a twin driven by \
-                             {other} ({floor:.4} N·m)"
+                        finding: format!(
+                            ", and {r:.1} times what it leaves on a twin driven by {other} \
+                             ({floor:.4} N·m)"
                         ),
-                    ),
-                    None => (&mut checks.findings, seen),
-                };
+                    }
+                });
+                let (into, tail) = excess_into(&mut checks.findings, &mut checks.notes, beside);
                 into.push(Finding {
                     kind: CheckKind::Residual,
-                    message,
+                    message: seen + &tail,
                 });
                 checks.scale_factor = checks.scale_factor.max(ratio[i]);
             }
@@ -760,24 +756,15 @@ pub fn check(
                         100.0 * r.1,
                         100.0 * w.0
                     );
-                    let (into, message) = match w_third {
-                        Some(ws) if r.0 <= t.concentration_ratio * ws.0 => (
-                            &mut checks.notes,
-                            format!(
-                                "{seen}, but on a twin driven by {other} {:.0} %: the loop that \
-                                 wrote the log, which the fit does not know, may account for it",
-                                100.0 * ws.0
-                            ),
-                        ),
-                        Some(ws) => (
-                            &mut checks.findings,
-                            format!("{seen}, on a twin driven by {other} {:.0} %", 100.0 * ws.0),
-                        ),
-                        None => (&mut checks.findings, seen),
-                    };
+                    let beside = w_third.map(|ws| Beside {
+                        within: r.0 <= t.concentration_ratio * ws.0,
+                        note: format!(", but on a twin driven by {other} {:.0} %", 100.0 * ws.0),
+                        finding: format!(", on a twin driven by {other} {:.0} %", 100.0 * ws.0),
+                    });
+                    let (into, tail) = excess_into(&mut checks.findings, &mut checks.notes, beside);
                     into.push(Finding {
                         kind: CheckKind::Concentration,
-                        message,
+                        message: seen + &tail,
                     });
                 }
             }
@@ -819,6 +806,33 @@ pub fn check(
     }
     checks.widened_by_twin = same_method && matches!(checks.twin, Some(Ok(_)));
     checks
+}
+
+/// What the third twin showed beside a residual check's excess over the first twin's:
+/// whether it leaves as much (`within`), and the words for either case.
+struct Beside {
+    within: bool,
+    note: String,
+    finding: String,
+}
+
+/// Where an excess over the first twin's goes: among the notes where the third twin leaves
+/// as much (the loop that wrote the log may account for it), otherwise among the findings;
+/// with the words to append to what was seen.
+fn excess_into<'a>(
+    findings: &'a mut Vec<Finding>,
+    notes: &'a mut Vec<Finding>,
+    beside: Option<Beside>,
+) -> (&'a mut Vec<Finding>, String) {
+    match beside {
+        Some(b) if b.within => (
+            notes,
+            b.note
+                + ": the loop that wrote the log, which the fit does not know, may account for it",
+        ),
+        Some(b) => (findings, b.finding),
+        None => (findings, String::new()),
+    }
 }
 
 /// The slack of the bound of parameter `k` of `report` and its standard error (from the
@@ -976,25 +990,28 @@ pub fn apply(report: &mut FitReport, checks: &Checks, settings: &CheckSettings) 
             })
         })
         .collect();
-    // The friction levels on their bounds (`fc, fv ≥ 0`, `fs ≥ fc`), with the bound's
-    // words: the friction law is then fitted in a corner of its parameters.
-    let cornered: Vec<(&'static str, &str)> = report
+    // The parameters on their bounds, with their names and the bound's words.
+    let sitting: Vec<(Parameter, &'static str, &str)> = report
         .parameters
         .iter()
         .zip(&bounds)
         .zip(&on_bound)
-        .filter(|((p, _), &on)| on && friction_level(p.parameter))
-        .filter_map(|((p, b), _)| Some((p.name, b.as_ref()?.2.as_str())))
+        .filter(|(_, &on)| on)
+        .filter_map(|((p, b), _)| Some((p.parameter, p.name, b.as_ref()?.2.as_str())))
         .collect();
-    // m2 on its bound, with the bound's words: the masses beside it are then fitted in a
-    // corner too (m1 on its bound is not: it enters the torques weakly, through c1²).
-    let m2_cornered: Option<&str> = report
-        .parameters
+    // The friction levels on their bounds (`fc, fv ≥ 0`, `fs ≥ fc`): the friction law is
+    // then fitted in a corner of its parameters.
+    let cornered: Vec<(&'static str, &str)> = sitting
         .iter()
-        .zip(&bounds)
-        .zip(&on_bound)
-        .find(|((p, _), &on)| on && p.parameter == Parameter::M2)
-        .and_then(|((_, b), _)| Some(b.as_ref()?.2.as_str()));
+        .filter(|(p, _, _)| friction_level(*p))
+        .map(|&(_, name, words)| (name, words))
+        .collect();
+    // m2 on its bound: the masses beside it are then fitted in a corner too (m1 on its
+    // bound is not: it enters the torques weakly, through c1²).
+    let m2_cornered: Option<&str> = sitting
+        .iter()
+        .find(|(p, _, _)| *p == Parameter::M2)
+        .map(|&(_, _, words)| words);
     for (k, p) in report.parameters.iter_mut().enumerate() {
         let se = p.statistical_error;
         let shapes_law = friction_shape(p.parameter);
