@@ -516,6 +516,13 @@ fn demo_identifies_packages_and_runs_the_fmus() {
         fitted.contains("gaussian = \"odd\""),
         "the fitted file names the form it fitted: {fitted}"
     );
+    // The values are corrected on twins, and the report says what the intervals carry.
+    assert!(fitted.contains("uncorrected = "), "{fitted}");
+    let identify_report = fs::read_to_string(dir.join("identify/report.md")).unwrap();
+    assert!(
+        identify_report.contains("the correction over √3"),
+        "{identify_report}"
+    );
 
     // The loop through the FMUs reproduces the in-process loop.
     let report = fs::read_to_string(dir.join("report.md")).unwrap();

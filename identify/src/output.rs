@@ -20,8 +20,8 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
              95 % intervals from the Jacobian at the optimum (batch-means sandwich covariance), \
              widened by the fit's own error on a simulated twin of the logs where the checks \
              ran ([fit.checks]), the values corrected for that error where bias_corrected \
-             (each parameter's uncorrected value beside it), and by drive_spread, the error of a \
-             third twin driven by another loop (third_twin_drive) less the twin's; a parameter \
+             (each parameter's uncorrected value beside it) and widened by the correction over \
+             √3 in quadrature (the loop that wrote the log is unknown), and by drive_spread, the error of a third twin driven by another loop (third_twin_drive) less the twin's; a parameter \
              the logs do not determine has determined = false and a reason"
                 .into(),
         ),

@@ -382,8 +382,9 @@ fn a_drive_faster_than_its_log_is_taken_into_account() {
 fn a_twin_driven_by_a_softer_loop_widens_what_the_loop_leaves_uncertain() {
     // NRC robot 1, logged at 500 Hz: the twin driven as stiff as the paper's PID corrects
     // fs1 for an error the NRC loop did not make (the corrected fs1 is 3.6 standard errors
-    // above the truth); the twin driven by a softer loop errs differently, and the
-    // difference widens the interval over the truth.
+    // of the correction's noise above the truth). The correction's share for the unknown
+    // loop, b1/√3, widens the interval over the truth; the twin driven by a softer loop errs
+    // differently, and the difference widens it further.
     let e = generate(&class("nrc-fast-500"), 1, 1).unwrap();
     let truth = scara_identify::evaluation::classes::true_values(&e.truth, &e.class.mismatch);
     let run = |drive_spread| {
@@ -404,11 +405,19 @@ fn a_twin_driven_by_a_softer_loop_widens_what_the_loop_leaves_uncertain() {
         without.parameter("fs1").unwrap(),
         with.parameter("fs1").unwrap(),
     );
-    // The same estimate, a wider interval: the one without misses the truth, the one with
-    // holds it.
+    // The same estimate, a wider interval; both hold the truth, and without the loop's
+    // share of the correction the first would not.
     assert_eq!(a.value, b.value);
-    assert!(!(a.ci95.0 <= t && t <= a.ci95.1), "{:?} holds {t}", a.ci95);
+    assert!(a.ci95.0 <= t && t <= a.ci95.1, "{:?} misses {t}", a.ci95);
     assert!(b.ci95.0 <= t && t <= b.ci95.1, "{:?} misses {t}", b.ci95);
+    let scale = without.checks.as_ref().unwrap().scale_factor;
+    let b1 = a.uncorrected.expect("corrected") - a.value;
+    let before_share = ((a.std_error / scale).powi(2) - b1 * b1 / 3.0).sqrt() * scale;
+    assert!(
+        (a.value - t).abs() > 1.96 * before_share,
+        "fs1 {} against {t}: within {before_share} × 1.96 without the loop's share",
+        a.value
+    );
     let Some(Ok(twin)) = &with.checks.as_ref().unwrap().twin else {
         panic!("no twin")
     };
@@ -419,7 +428,7 @@ fn a_twin_driven_by_a_softer_loop_widens_what_the_loop_leaves_uncertain() {
         .unwrap();
     let spread = twin.spread(k);
     assert!(
-        spread.abs() > a.std_error,
+        spread.abs() > 0.5 * a.std_error,
         "spread {spread} against {}",
         a.std_error
     );

@@ -444,6 +444,14 @@ fn checks_markdown(report: &FitReport) -> String {
               quadrature to its standard error (the twin was written with the fitted values, so \
               the fit's error there is known).\n";
         if let Some(Ok(t)) = &c.twin {
+            if matches!(t.correction, Some(Ok(_))) {
+                s += "Where the values are corrected for that error (a second twin, written \
+                      nearer the truth, gives the correction), the interval carries the \
+                      correction's own uncertainty instead: the second twin's noise, the change \
+                      between the two twins' errors, and the correction over √3, since the \
+                      correction is right for a loop as stiff as the twins' and too large for a \
+                      loop that compensates friction, and the log does not say which wrote it.\n";
+            }
             match &t.drive_spread {
                 Some(Ok(_)) => {
                     let _ = writeln!(

@@ -217,8 +217,14 @@ pub struct DriveSpread {
 /// and at `θ̂` it is not quite what it is at the truth, so a second twin is written at
 /// `θ1 = θ̂ − b0` (kept within the bounds), nearer the truth, and its error `b1` is the
 /// correction: `θ̂ − b1` is reported. Its standard error adds the second twin's noise (its
-/// fit's statistical standard error) and the change between the two errors, `b1 − b0`, as
-/// the uncertainty of the correction itself.
+/// fit's statistical standard error), the change between the two errors, `b1 − b0`, and
+/// `b1/√3` for the loop: the twins' loop is as stiff as the paper's PID, and the loop that
+/// wrote the log is unknown. Under a loop like the twins' the correction is right; under a
+/// loop that compensates the friction (MPD and NRC logs) the method's error at the
+/// reversals is smaller and the uncorrected value nearer the truth (identify/BENCHMARKS.md,
+/// "The correction's loop"). With nothing in the log to tell which, the error the
+/// correction leaves is taken as uniform between none and all of `b1`: its root mean
+/// square about the corrected value is `|b1|/√3`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BiasCorrection {
     /// The values the second twin was written with, `θ1` (report order).
@@ -241,11 +247,12 @@ impl BiasCorrection {
     }
 
     /// The standard error of corrected parameter `k` whose statistical standard error
-    /// is `se`, given the first twin's error `b0`: `√(σ² + σ_twin² + (b1 − b0)²)`.
+    /// is `se`, given the first twin's error `b0`: `√(σ² + σ_twin² + (b1 − b0)² + b1²/3)`.
     pub fn std_error(&self, k: usize, se: f64, b0: &[f64]) -> f64 {
-        let change = self.error[k] - b0[k];
+        let b1 = self.error[k];
+        let change = b1 - b0[k];
         let twin = self.twin_std_error[k];
-        (se * se + twin * twin + change * change).sqrt()
+        (se * se + twin * twin + change * change + b1 * b1 / 3.0).sqrt()
     }
 }
 
@@ -1331,14 +1338,18 @@ mod tests {
         let corrected = c.corrected(&values);
         assert!((corrected[0] - 0.95).abs() < 1e-15);
         assert!((corrected[3] - 0.5).abs() < 1e-15);
-        // √(2 σ² + (b1 − b0)²)
+        // √(2 σ² + (b1 − b0)² + b1²/3)
+        let expected =
+            |b1: f64| (2.0 * 0.03f64.powi(2) + (b1 - 0.1f64).powi(2) + b1 * b1 / 3.0).sqrt();
+        assert!((c.std_error(0, 0.03, &b0) - expected(0.05)).abs() < 1e-15);
+        assert!((c.std_error(3, 0.03, &b0) - expected(0.5)).abs() < 1e-15);
+        // Without a correction (b1 = 0) only the noise and the change are left.
+        let none = BiasCorrection {
+            error: vec![0.0; NP],
+            ..c.clone()
+        };
         assert!(
-            (c.std_error(0, 0.03, &b0) - (2.0 * 0.03f64.powi(2) + 0.05f64.powi(2)).sqrt()).abs()
-                < 1e-15
-        );
-        assert!(
-            (c.std_error(3, 0.03, &b0) - (2.0 * 0.03f64.powi(2) + 0.4f64.powi(2)).sqrt()).abs()
-                < 1e-15
+            (none.std_error(0, 0.03, &b0) - (2.0 * 0.03f64.powi(2) + 0.01f64).sqrt()).abs() < 1e-15
         );
     }
 }
