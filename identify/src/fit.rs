@@ -14,6 +14,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use scara_models::{RobotParams, SignFunction};
 
+use crate::checks::noise::LogNoise;
+use crate::checks::twin::{twin_log, TwinDrive};
 use crate::checks::{self, CheckSettings};
 use crate::coarse::coarse_fit;
 use crate::dataset::{Dataset, RestDwell};
@@ -21,7 +23,7 @@ use crate::error::IdentifyError;
 use crate::log::ExperimentLog;
 use crate::offset;
 use crate::params::{nonlinear_parameters, Estimate};
-use crate::refine::{refine, RefineSettings};
+use crate::refine::{closed_loop_twin, refine, RefineSettings};
 use crate::regressor::NonlinearParams;
 use crate::report::{FitReport, FitStatus};
 use crate::search::{default_starts, multi_start, OuterSearch, SearchOutcome};
@@ -331,6 +333,79 @@ fn fit_searched(
     }
 }
 
+/// Offset of the refinement's own twin's noise seed from the checks' (so that its noise
+/// is independent of the other twins').
+const OWN_TWIN_SEED: u64 = 0x0A5E_0000;
+
+/// The refinement's own twin of `logs` at the values of `report` ([`checks::own`]),
+/// written as the refinement assumes the experiment ran and fitted by `inner` (the
+/// separable fit the checks use) and the refinements of `settings`; `None` where
+/// `settings` ask for no refinement or the checks for no twin.
+fn own_twin(
+    report: &FitReport,
+    logs: &[ExperimentLog],
+    robot: &RobotParams,
+    settings: &FitSettings,
+    inner: &FitSettings,
+    c: &CheckSettings,
+) -> Option<Result<checks::own::OwnTwin, String>> {
+    if !c.twin || (settings.refine.is_none() && settings.shooting.is_none()) {
+        return None;
+    }
+    let method = if settings.shooting.is_some() {
+        "multiple shooting"
+    } else {
+        "closed-loop refinement"
+    };
+    let mut at = report.estimate.apply(robot);
+    at.friction.gaussian = report.gaussian;
+    let seed = c.seed.wrapping_add(OWN_TWIN_SEED);
+    let run = || -> Result<checks::own::OwnTwin, IdentifyError> {
+        let twins = logs
+            .iter()
+            .enumerate()
+            .map(|(k, log)| {
+                let noise = LogNoise::of(log);
+                let seed = seed.wrapping_add(k as u64);
+                match (&settings.refine, &settings.shooting) {
+                    // The closed-loop refinement simulates the loop on the reference:
+                    // so is its twin written.
+                    (Some(r), None) => closed_loop_twin(log, &at, r, &noise, seed),
+                    // Multiple shooting is driven by the logged torque: the checks' twin.
+                    _ => twin_log(
+                        log,
+                        &at,
+                        &noise,
+                        settings.position_cutoff,
+                        settings.drive_period,
+                        &TwinDrive::default(),
+                        seed,
+                    ),
+                }
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut data = Dataset::prepare(&twins, robot, inner)?;
+        let mut fitted = fit(&mut data, inner);
+        if let Some(r) = &settings.refine {
+            fitted = refine(&twins, robot, &fitted, r, &|_, _| {})?;
+        }
+        if let Some(s) = &settings.shooting {
+            fitted = refine_by_shooting(&twins, robot, &fitted, s, inner, &|_, _| {})?;
+        }
+        Ok(checks::own::OwnTwin {
+            method,
+            error: fitted
+                .parameters
+                .iter()
+                .zip(&report.parameters)
+                .map(|(t, p)| t.value - p.value)
+                .collect(),
+            status: fitted.status.name(),
+        })
+    };
+    Some(run().map_err(|e| format!("the {method}'s own twin: {e}")))
+}
+
 /// What [`identify`] returns: the report and the prepared data it was fitted on, for
 /// plots and further evaluations.
 #[derive(Debug, Clone)]
@@ -421,6 +496,15 @@ pub fn identify(
             },
         );
         checks::apply(&mut report, &found, c);
+        if let Some(own) = own_twin(&report, logs, robot, settings, &inner, c) {
+            if let (Ok(o), Some(found)) = (&own, report.checks.as_ref()) {
+                let excitation = found.excitation;
+                checks::own::apply(&mut report.parameters, o, &c.thresholds, &excitation);
+            }
+            if let Some(found) = report.checks.as_mut() {
+                found.own_twin = Some(own);
+            }
+        }
         progress("checks", 1.0);
     }
     report.offset = offset;

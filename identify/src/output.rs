@@ -21,8 +21,11 @@ pub fn fitted_params(report: &FitReport) -> FittedParams {
              widened by the fit's own error on a simulated twin of the logs where the checks \
              ran ([fit.checks]), the values corrected for that error where bias_corrected \
              (each parameter's uncorrected value beside it) and widened by the correction over \
-             √3 in quadrature (the loop that wrote the log is unknown), and by drive_spread, the error of a third twin driven by another loop (third_twin_drive) less the twin's; a parameter \
-             the logs do not determine has determined = false and a reason"
+             √3 in quadrature (the loop that wrote the log is unknown), and by drive_spread, \
+             the error of a third twin driven by another loop (third_twin_drive) less the \
+             twin's; a refined fit's intervals widened by the refinement's own error on its \
+             own twin (own_twin_error); a parameter the logs do not determine has \
+             determined = false and a reason"
                 .into(),
         ),
     );
@@ -282,6 +285,16 @@ fn checks_table(c: &Checks) -> Table {
             }
             None => {}
         }
+    }
+    match &c.own_twin {
+        Some(Ok(own)) => {
+            t.insert("own_twin_method".into(), Value::String(own.method.into()));
+            t.insert("own_twin_error".into(), floats(&own.error));
+        }
+        Some(Err(why)) => {
+            t.insert("own_twin".into(), Value::String(why.clone()));
+        }
+        None => {}
     }
     t.insert("interval_scale_factor".into(), Value::Float(c.scale_factor));
     t.insert(

@@ -39,11 +39,16 @@ use scara_models::{
     Plant, ReferenceSample, RobotParams,
 };
 
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::checks::noise::LogNoise;
 use crate::error::IdentifyError;
 use crate::filter::LowPass;
 use crate::fit::Progress;
 use crate::lm::{self, Residuals};
-use crate::log::ExperimentLog;
+use crate::log::{ExperimentLog, LogOptions};
 use crate::params::{Estimate, NP, PARAMETERS};
 use crate::report::{FitReport, FitStatus, ParameterEstimate};
 use crate::stats;
@@ -531,6 +536,79 @@ pub fn refine(
         checks: None,
         ..start.clone()
     })
+}
+
+/// A closed-loop twin of `log`: the experiment run again on the plant `robot` (the fitted
+/// values) by the controller of `settings` on the logged reference, its angles seen and
+/// recorded through an encoder of `noise`'s resolution, its torques recorded with white
+/// noise of `noise`'s deviation (seeded by `seed`), reference columns kept. The
+/// refinement assumes this experiment, so its error on the twin is its own error on a log
+/// like this one where the truth is known (the twin of [`crate::checks::twin`] replays the
+/// logged torque instead, which suits a method that does not simulate the loop).
+pub fn closed_loop_twin(
+    log: &ExperimentLog,
+    robot: &RobotParams,
+    settings: &RefineSettings,
+    noise: &LogNoise,
+    seed: u64,
+) -> Result<ExperimentLog, IdentifyError> {
+    // The twin's controller reads its own quantised angles, not the log's encoder error.
+    let settings = RefineSettings {
+        measurement_error_cutoff: None,
+        encoder_counts: noise.counts(),
+        ..settings.clone()
+    };
+    settings.validate()?;
+    robot.validate()?;
+    let experiment = Experiment::new(log, &settings)?;
+    let plant = Plant {
+        robot: *robot,
+        uncertainty: MassUncertainty::NONE,
+        payload: 0.0,
+        accel_filter_tau: settings.accel_filter_tau,
+        ..Plant::default()
+    };
+    let Some((q, tau)) = experiment.simulate(&plant, &settings) else {
+        return Err(IdentifyError::setting(
+            "closed-loop twin",
+            format!(
+                "the closed loop of {} diverges at the fitted values",
+                log.file
+            ),
+        ));
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = ExperimentLog {
+        file: format!("closed-loop twin of {}", log.file),
+        time: log.time.clone(),
+        q: q.map(|joint| {
+            joint
+                .iter()
+                .map(|&x| quantise(x, settings.encoder_counts))
+                .collect()
+        }),
+        dq: None,
+        tau: [Vec::new(), Vec::new()],
+        reference: log.reference.clone(),
+        reversals: [0, 0],
+    };
+    for i in 0..2 {
+        let sigma = noise.torque_sigma[i];
+        let normal = Normal::new(0.0, sigma.max(f64::MIN_POSITIVE))
+            .map_err(|e| IdentifyError::setting("closed-loop twin", e.to_string()))?;
+        out.tau[i] = tau[i]
+            .iter()
+            .map(|&t| {
+                if sigma > 0.0 {
+                    t + normal.sample(&mut rng)
+                } else {
+                    t
+                }
+            })
+            .collect();
+    }
+    let name = out.file.clone();
+    Ok(out.slice(0..log.len(), &name, &LogOptions::default()))
 }
 
 #[cfg(test)]

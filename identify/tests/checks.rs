@@ -533,3 +533,65 @@ fn a_torque_offset_is_found_from_the_residual_mean_and_not_once_fitted() {
     );
     assert_eq!(offset_found(&fitted), 0);
 }
+
+#[test]
+fn a_refined_fit_is_widened_by_its_own_error_on_a_closed_loop_twin() {
+    // baseline-synth robot 2 (PID on the logged reference): the checks' twins are fitted by
+    // the separable fit and do not widen the refined intervals; the refinement's own twin,
+    // the closed loop run again at the refined values, does, in quadrature.
+    let e = generate(&class("baseline-synth"), 2, 1).unwrap();
+    let refined = |checks: CheckSettings| FitSettings {
+        refine: Some(scara_identify::RefineSettings::default()),
+        checks: Some(checks),
+        ..FitSettings::default()
+    };
+    let plain = report_of(
+        &e.log,
+        &refined(CheckSettings {
+            twin: false,
+            halves: false,
+            ..CheckSettings::default()
+        }),
+    );
+    let checked = report_of(&e.log, &refined(CheckSettings::default()));
+    let found = checked.checks.as_ref().unwrap();
+    assert!(found.own_twin.is_some() && plain.checks.as_ref().unwrap().own_twin.is_none());
+    let own = match found.own_twin.as_ref().unwrap() {
+        Ok(o) => o,
+        Err(why) => panic!("no own twin: {why}"),
+    };
+    assert_eq!(own.method, "closed-loop refinement");
+    let mut wider = 0;
+    for ((a, b), err) in plain
+        .parameters
+        .iter()
+        .zip(&checked.parameters)
+        .zip(&own.error)
+    {
+        assert_eq!(a.value, b.value, "{}", a.name);
+        assert!(err.is_finite(), "{}: {err}", a.name);
+        let expected = (a.std_error * found.scale_factor).hypot(*err);
+        assert!(
+            (b.std_error - expected).abs() <= 1e-12 * expected,
+            "{}: {} against {expected}",
+            a.name,
+            b.std_error
+        );
+        if b.std_error > 1.2 * a.std_error {
+            wider += 1;
+        }
+    }
+    assert!(wider >= 3, "{wider} intervals widened by more than 20 %");
+    // The fitted file keeps the own twin's error.
+    let text = fitted_toml(&fitted_params(&checked)).unwrap();
+    let back: FittedParams = toml::from_str(&text).unwrap();
+    let checks = back.fit.as_ref().unwrap()["checks"].as_table().unwrap();
+    assert_eq!(
+        checks["own_twin_method"].as_str(),
+        Some("closed-loop refinement")
+    );
+    assert_eq!(
+        checks["own_twin_error"].as_array().map(Vec::len),
+        Some(own.error.len())
+    );
+}

@@ -721,9 +721,9 @@ fn a_small_matrix_runs_end_to_end_and_renders() {
         assert_eq!(s.flagged.1, 2 * 13);
         assert_eq!(s.coverage_all.1, 2 * 13);
         assert_eq!(s.coverage.1 + s.flagged.0, 2 * 13);
-        // The separable fit runs the checks; the refinement here does not.
-        let checked = usize::from(run.method == Method::Separable) * 2;
-        assert_eq!(s.model_error.1, checked);
+        // Every method runs the checks, as `scara identify` does (the refinements with
+        // their own twin).
+        assert_eq!(s.model_error.1, 2);
     }
     // The same settings give the same numbers on one thread.
     let again = run_matrix(
@@ -753,8 +753,9 @@ fn a_small_matrix_runs_end_to_end_and_renders() {
     let records: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
     assert_eq!(records.len(), 5 * 2 * 13);
     assert!(records.iter().all(|r| r.len() == columns));
-    // The separable fit's rows carry the checks' twin error and drive spread, and a
-    // statistical error no larger than the widened one; the refinement's (no checks) none.
+    // The separable fit's rows carry the checks' twin error and drive spread, the
+    // refinements' their own twin's error and no spread; every row a statistical error no
+    // larger than the widened one.
     let head = reader.headers().unwrap().clone();
     let col = |name: &str| head.iter().position(|h| h == name).unwrap();
     let (method, twin, spread) = (col("method"), col("twin_error"), col("drive_spread"));
@@ -768,7 +769,7 @@ fn a_small_matrix_runs_end_to_end_and_renders() {
                 "{r:?}"
             );
         } else {
-            assert!(r[twin].is_empty() && r[spread].is_empty(), "{r:?}");
+            assert!(number(twin).is_finite() && r[spread].is_empty(), "{r:?}");
         }
     }
     let _ = CONTROL_PERIOD;

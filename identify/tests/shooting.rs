@@ -157,3 +157,41 @@ fn shooting_intervals_contain_the_truth_on_other_robots() {
         "{inside} of {pairs} intervals contain the truth"
     );
 }
+
+#[test]
+fn shooting_with_its_checks_is_widened_by_its_own_twin() {
+    // As `scara identify --refine` runs it on a log without reference columns: the checks
+    // after the shooting fit, and one more twin of the log fitted by shooting, whose error
+    // widens each interval in quadrature.
+    let class = nrc_fast_1k(10.0);
+    let e = generate(&class, 2, 1).unwrap();
+    let settings = FitSettings {
+        shooting: Some(ShootingSettings {
+            control_period: Some(class.timing().control_period),
+            ..ShootingSettings::default()
+        }),
+        ..FitSettings::default()
+    };
+    let report = identify(
+        std::slice::from_ref(&e.log),
+        None,
+        &RobotParams::default(),
+        &settings,
+        &|_, _| {},
+    )
+    .unwrap()
+    .report;
+    assert!(report.shooting.is_some());
+    let checks = report.checks.as_ref().expect("checked");
+    let own = match checks.own_twin.as_ref().expect("an own twin") {
+        Ok(o) => o,
+        Err(why) => panic!("no own twin: {why}"),
+    };
+    assert_eq!(own.method, "multiple shooting");
+    for (p, err) in report.parameters.iter().zip(&own.error) {
+        assert!(err.is_finite(), "{}: {err}", p.name);
+        // Never narrower than the twin's error.
+        assert!(p.std_error >= err.abs() * (1.0 - 1e-12), "{}", p.name);
+    }
+    assert!(own.error.iter().any(|e| *e != 0.0));
+}

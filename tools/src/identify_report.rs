@@ -469,6 +469,25 @@ fn checks_markdown(report: &FitReport) -> String {
             }
         }
     }
+    match &c.own_twin {
+        Some(Ok(own)) => {
+            let _ = writeln!(
+                s,
+                "\nThe twins above are fitted by the separable fit, so they do not widen the \
+                 refined intervals. One more twin, written at the refined values as the {} \
+                 assumes the experiment ran, was fitted by the separable fit and the {}; its \
+                 error there (status {}) is added to each refined interval in quadrature.",
+                own.method, own.method, own.status
+            );
+        }
+        Some(Err(why)) => {
+            let _ = writeln!(
+                s,
+                "\nThe refined intervals are not widened by a twin of their own: {why}."
+            );
+        }
+        None => {}
+    }
     s
 }
 

@@ -48,6 +48,7 @@
 pub mod flags;
 mod long;
 pub mod noise;
+pub mod own;
 pub mod twin;
 
 use scara_models::{GaussianForm, InertiaConstants, RobotParams};
@@ -378,6 +379,9 @@ pub struct Checks {
     /// a loop the fit does not know may account for it, so it is not taken for model
     /// error; the intervals are still widened for it, and the friction law's shape flagged.
     pub notes: Vec<Finding>,
+    /// The refinement's own twin, where the report is a refinement's and the twin ran
+    /// ([`own`]): what it showed, or why it could not run.
+    pub own_twin: Option<Result<own::OwnTwin, String>>,
 }
 
 impl Checks {
@@ -691,6 +695,7 @@ pub fn check(
         widened_by_twin: false,
         findings: Vec::new(),
         notes: Vec::new(),
+        own_twin: None,
     };
     if let Some(ratio) = checks.residual_ratio() {
         let Some(Ok(tw)) = &checks.twin else {

@@ -80,10 +80,11 @@ pub struct FitOutcome {
     /// The checks' findings of model error by kind ([`crate::checks::CheckKind::name`],
     /// empty where none fired); `None` where the checks did not run on this fit.
     pub model_error: Option<Vec<String>>,
-    /// Per parameter (order of [`PARAM_NAMES`]), the checks' twin error that widened the
-    /// interval and the third twin's drive spread (0 where it did not run); `None` where no
-    /// twin ran for this fit.
-    pub twin: Option<Vec<(f64, f64)>>,
+    /// Per parameter (order of [`PARAM_NAMES`]), the twin error that widened the interval
+    /// (the checks' twin's for the separable fit, the own twin's for a refinement) and the
+    /// third twin's drive spread (0 where it did not run, `None` for a refinement); `None`
+    /// where no twin widened this fit.
+    pub twin: Option<Vec<(f64, Option<f64>)>>,
 }
 
 /// One log of a class and what its fit returned.

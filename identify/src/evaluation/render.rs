@@ -363,8 +363,10 @@ fn csv_field(s: &str) -> String {
 /// interval, whether it covers the truth, relative error, bound and flag, and the log's
 /// status, fit time, residuals, σ-floor and findings of model error; then the statistical
 /// standard error (before the checks widened it), the value before the twins' correction,
-/// the twin's error and the third twin's drive spread (empty where the checks' twin did
-/// not run). Logs without a fit give one row with the reason in `status`.
+/// the error of the twin that widened the interval (the checks' twin for the separable
+/// fit, the refinement's own twin for a refinement) and the third twin's drive spread
+/// (empty for a refinement, and where no twin ran). Logs without a fit give one row with
+/// the reason in `status`.
 pub fn csv(result: &MatrixResult) -> String {
     let mut out = String::from(
         "class,method,robot,file,parameter,truth,estimate,std_error,ci95_low,ci95_high,covers,\
@@ -413,7 +415,7 @@ pub fn csv(result: &MatrixResult) -> String {
                 };
                 let uncorrected = p.uncorrected.map_or(String::new(), num);
                 let (twin_error, spread) = match fit.twin.as_ref().and_then(|t| t.get(k)) {
-                    Some((e, s)) => (num(*e), num(*s)),
+                    Some((e, s)) => (num(*e), s.map_or(String::new(), num)),
                     None => (String::new(), String::new()),
                 };
                 let _ = writeln!(

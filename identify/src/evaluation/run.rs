@@ -11,8 +11,8 @@ use super::metrics::{noise_floor, summarise, ClassSummary, FitOutcome, LogOutcom
 use crate::error::IdentifyError;
 use crate::fit::{identify, FitSettings, Identification};
 use crate::params::Estimate;
-use crate::refine::{refine, RefineSettings};
-use crate::shooting::{refine_by_shooting, ShootingSettings};
+use crate::refine::RefineSettings;
+use crate::shooting::ShootingSettings;
 
 /// Which fit a row of the matrix reports.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -214,34 +214,40 @@ fn fit_outcome(
         model_error: model_error_kinds(&report),
         twin: twin_errors(&report),
     };
-    // A refinement's outcome: it runs outside `identify` here, so its report has no
-    // checks.
+    // A refinement's outcome: `identify` with the refinement asked for, as `scara identify
+    // --refine` runs it (the separable fit, the refinement, the checks and the
+    // refinement's own twin).
     let refined_outcome =
-        |r: crate::report::FitReport, refine_iterations: Option<u64>, seconds: f64| FitOutcome {
-            model_error: model_error_kinds(&r),
-            twin: twin_errors(&r),
-            status: r.status.name(),
-            refine_iterations,
-            seconds,
-            rms: data.residual_rms(&r.estimate),
-            parameters: r.parameters,
-            rms_at_truth,
-            floor,
+        |refined: FitSettings, iterations: fn(&crate::report::FitReport) -> Option<u64>| {
+            let start = Instant::now();
+            let result = identify(logs, None, &robot, &refined, &|_, _| {});
+            let seconds = start.elapsed().as_secs_f64();
+            result
+                .map(|Identification { report: r, .. }| FitOutcome {
+                    model_error: model_error_kinds(&r),
+                    twin: twin_errors(&r),
+                    status: r.status.name(),
+                    refine_iterations: iterations(&r),
+                    seconds,
+                    rms: data.residual_rms(&r.estimate),
+                    parameters: r.parameters,
+                    rms_at_truth,
+                    floor,
+                })
+                .map_err(|e| e.to_string())
         };
     let refined = refine_too.then(|| {
         let refine_settings = RefineSettings {
             controller: experiment.class.controller.law(),
             ..settings.refine_settings.clone()
         };
-        let start = Instant::now();
-        let result = refine(logs, &robot, &report, &refine_settings, &|_, _| {});
-        let seconds = separable_seconds + start.elapsed().as_secs_f64();
-        result
-            .map(|r| {
-                let iterations = r.refinement.as_ref().map(|x| x.iterations);
-                refined_outcome(r, iterations, seconds)
-            })
-            .map_err(|e| e.to_string())
+        refined_outcome(
+            FitSettings {
+                refine: Some(refine_settings),
+                ..fit_settings.clone()
+            },
+            |r| r.refinement.as_ref().map(|x| x.iterations),
+        )
     });
     let shooting = settings.shooting.as_ref().map(|s| {
         // The class's drive period: known to whoever ran the experiment, as the gains are
@@ -250,15 +256,13 @@ fn fit_outcome(
             control_period: Some(control_period),
             ..s.clone()
         };
-        let start = Instant::now();
-        let result = refine_by_shooting(logs, &robot, &report, &s, &settings.fit, &|_, _| {});
-        let seconds = separable_seconds + start.elapsed().as_secs_f64();
-        result
-            .map(|r| {
-                let iterations = r.shooting.as_ref().map(|x| x.iterations);
-                refined_outcome(r, iterations, seconds)
-            })
-            .map_err(|e| e.to_string())
+        refined_outcome(
+            FitSettings {
+                shooting: Some(s),
+                ..fit_settings.clone()
+            },
+            |r| r.shooting.as_ref().map(|x| x.iterations),
+        )
     });
     (Ok(separable), refined, shooting)
 }
@@ -276,13 +280,20 @@ fn model_error_kinds(report: &crate::report::FitReport) -> Option<Vec<String>> {
 }
 
 /// The twin's error and the drive spread per parameter, where the checks' twin ran.
-fn twin_errors(report: &crate::report::FitReport) -> Option<Vec<(f64, f64)>> {
-    match &report.checks.as_ref()?.twin {
-        Some(Ok(t)) => Some(
+fn twin_errors(report: &crate::report::FitReport) -> Option<Vec<(f64, Option<f64>)>> {
+    let checks = report.checks.as_ref()?;
+    if let Some(own) = &checks.own_twin {
+        return own
+            .as_ref()
+            .ok()
+            .map(|o| o.error.iter().map(|e| (*e, None)).collect());
+    }
+    match &checks.twin {
+        Some(Ok(t)) if checks.widened_by_twin => Some(
             t.error
                 .iter()
                 .enumerate()
-                .map(|(k, e)| (*e, t.spread(k)))
+                .map(|(k, e)| (*e, Some(t.spread(k))))
                 .collect(),
         ),
         _ => None,
