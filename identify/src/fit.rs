@@ -401,6 +401,16 @@ fn own_twin(
                 .map(|(t, p)| t.value - p.value)
                 .collect(),
             status: fitted.status.name(),
+            // The closed-loop refinement's output error on the log against its twin's.
+            residual_ratio: match (&report.refinement, &fitted.refinement) {
+                (Some(log), Some(twin)) if settings.shooting.is_none() => {
+                    checks::own::residual_ratio(
+                        (log.rms_position.1, log.rms_torque.1),
+                        (twin.rms_position.1, twin.rms_torque.1),
+                    )
+                }
+                _ => None,
+            },
         })
     };
     Some(run().map_err(|e| format!("the {method}'s own twin: {e}")))
@@ -502,6 +512,20 @@ pub fn identify(
                 checks::own::apply(&mut report.parameters, o, &c.thresholds, &excitation);
             }
             if let Some(found) = report.checks.as_mut() {
+                if let Ok(o) = &own {
+                    if let Some(ratio) = o
+                        .residual_ratio
+                        .filter(|_| o.residual_above(c.thresholds.residual_ratio))
+                    {
+                        found.findings.push(checks::Finding {
+                            kind: checks::CheckKind::Residual,
+                            message: format!(
+                                "the {} leaves {ratio:.2} times its own twin's output error                                  on the log: the refined closed loop does not reproduce it;                                  every refined interval is widened by that and flagged",
+                                o.method
+                            ),
+                        });
+                    }
+                }
                 found.own_twin = Some(own);
             }
         }

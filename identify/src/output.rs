@@ -290,6 +290,9 @@ fn checks_table(c: &Checks) -> Table {
         Some(Ok(own)) => {
             t.insert("own_twin_method".into(), Value::String(own.method.into()));
             t.insert("own_twin_error".into(), floats(&own.error));
+            if let Some(r) = own.residual_ratio {
+                t.insert("own_twin_residual_ratio".into(), Value::Float(r));
+            }
         }
         Some(Err(why)) => {
             t.insert("own_twin".into(), Value::String(why.clone()));

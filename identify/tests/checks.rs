@@ -561,6 +561,9 @@ fn a_refined_fit_is_widened_by_its_own_error_on_a_closed_loop_twin() {
         Err(why) => panic!("no own twin: {why}"),
     };
     assert_eq!(own.method, "closed-loop refinement");
+    // The refined loop reproduces this log as it reproduces its twin.
+    let ratio = own.residual_ratio.expect("a closed-loop ratio");
+    assert!((0.5..1.5).contains(&ratio), "ratio {ratio}");
     let mut wider = 0;
     for ((a, b), err) in plain
         .parameters
@@ -594,4 +597,37 @@ fn a_refined_fit_is_widened_by_its_own_error_on_a_closed_loop_twin() {
         checks["own_twin_error"].as_array().map(Vec::len),
         Some(own.error.len())
     );
+}
+
+#[test]
+fn a_refined_fit_that_does_not_reproduce_its_log_is_found_out() {
+    // baseline-synth robot 5: the closed-loop refinement stops at fs2 27 standard errors off
+    // the truth, leaving about four times its own twin's torque error on joint 2. The
+    // refinement's residual check finds it: a finding, every interval widened by the ratio,
+    // every parameter flagged for model error.
+    let c = class("baseline-synth");
+    let e = generate(&c, 5, 1).unwrap();
+    let settings = FitSettings {
+        refine: Some(scara_identify::RefineSettings {
+            controller: c.controller.law(),
+            ..scara_identify::RefineSettings::default()
+        }),
+        drive_period: Some(c.timing().control_period),
+        ..FitSettings::default()
+    };
+    let report = report_of(&e.log, &settings);
+    let found = report.checks.as_ref().unwrap();
+    let Some(Ok(own)) = &found.own_twin else {
+        panic!("no own twin")
+    };
+    let ratio = own.residual_ratio.unwrap();
+    assert!(ratio > 2.0, "ratio {ratio}");
+    assert!(found
+        .findings
+        .iter()
+        .any(|f| f.kind == CheckKind::Residual && f.message.contains("own twin's output error")));
+    assert!(report
+        .parameters
+        .iter()
+        .all(|p| !p.determined && says(p, "does not reproduce it")));
 }

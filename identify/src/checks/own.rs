@@ -26,21 +26,65 @@ pub struct OwnTwin {
     pub error: Vec<f64>,
     /// Status of the twin's refinement.
     pub status: String,
+    /// The closed-loop refinement's output-error RMS on the log over that on its twin, the
+    /// largest of the four channels (positions and torques per joint) at the two
+    /// refinements' ends; `None` for multiple shooting. Where the refined closed loop
+    /// reproduces the log as it reproduces its own twin, it is about 1.
+    pub residual_ratio: Option<f64>,
+}
+
+impl OwnTwin {
+    /// Whether the log's output error is more than `threshold` times the twin's.
+    pub fn residual_above(&self, threshold: f64) -> bool {
+        self.residual_ratio.is_some_and(|r| r > threshold)
+    }
+}
+
+/// The largest of the four channels' ratios of the log's refinement output error, `log`,
+/// to its twin's, `twin` (positions, then torques, per joint); `None` unless every ratio is
+/// finite.
+pub fn residual_ratio(log: ([f64; 2], [f64; 2]), twin: ([f64; 2], [f64; 2])) -> Option<f64> {
+    let pairs = [
+        (log.0[0], twin.0[0]),
+        (log.0[1], twin.0[1]),
+        (log.1[0], twin.1[0]),
+        (log.1[1], twin.1[1]),
+    ];
+    let ratios: Vec<f64> = pairs.iter().map(|(a, b)| a / b).collect();
+    ratios
+        .iter()
+        .all(|r| r.is_finite())
+        .then(|| ratios.iter().copied().fold(0.0, f64::max))
 }
 
 /// Widen each interval of `parameters` (a report's) by the own twin's error, in
 /// quadrature, and flag the parameters it leaves too uncertain (not those already flagged
-/// for too little excitation).
+/// for too little excitation). Where the log's output error is above the twin's by more
+/// than [`Thresholds::residual_ratio`], the refined closed loop does not reproduce the log:
+/// every interval is widened by that ratio as well, and every parameter flagged for model
+/// error.
 pub fn apply(
     parameters: &mut [ParameterEstimate],
     own: &OwnTwin,
     t: &Thresholds,
     e: &LogExcitation,
 ) {
+    let above = own
+        .residual_ratio
+        .filter(|_| own.residual_above(t.residual_ratio));
     for (p, err) in parameters.iter_mut().zip(&own.error) {
         let before = p.std_error;
-        let widened = flags::widened(before, *err);
+        let widened = flags::widened(before, *err) * above.unwrap_or(1.0);
         p.widen_to(widened);
+        if let Some(ratio) = above {
+            let reason = format!(
+                "model error: the {} leaves {ratio:.2} times its own twin's output error on                  the log, so the refined model does not reproduce it, and {} is the fit's                  value, not the robot's",
+                own.method, p.name
+            );
+            let experiment = suggested_experiment(p, FlagKind::ModelError, e);
+            p.flag(reason, experiment);
+            continue;
+        }
         let excitation = p
             .reason
             .as_deref()
@@ -80,6 +124,7 @@ mod tests {
             method: "closed-loop refinement",
             error,
             status: "converged".into(),
+            residual_ratio: Some(1.2),
         };
         let e = LogExcitation {
             velocity: [1.0, 1.0],
@@ -99,5 +144,28 @@ mod tests {
         // A zero error leaves the interval alone.
         assert_eq!(p[2].std_error, 0.1);
         assert!(p[2].determined);
+        // A log the refined loop does not reproduce: every interval widened by the ratio,
+        // every parameter flagged.
+        let mut q: Vec<ParameterEstimate> = Parameter::ALL
+            .iter()
+            .map(|&p| ParameterEstimate::new(p, 1.0, 0.1, false))
+            .collect();
+        let far = OwnTwin {
+            residual_ratio: residual_ratio(([2.0, 1.0], [3.0, 1.0]), ([1.0, 1.0], [1.0, 1.0])),
+            ..own.clone()
+        };
+        assert_eq!(far.residual_ratio, Some(3.0));
+        apply(&mut q, &far, &Thresholds::default(), &e);
+        assert!((q[0].std_error - 3.0 * 0.1f64.hypot(0.3)).abs() < 1e-15);
+        assert!((q[2].std_error - 0.3).abs() < 1e-15);
+        assert!(q.iter().all(|p| !p.determined
+            && p.reason
+                .as_deref()
+                .unwrap()
+                .contains("leaves 3.00 times its own twin's")));
+        assert_eq!(
+            residual_ratio(([1.0, 1.0], [1.0, 1.0]), ([0.0, 1.0], [1.0, 1.0])),
+            None
+        );
     }
 }
