@@ -352,10 +352,14 @@ fn own_twin(
     if !c.twin || (settings.refine.is_none() && settings.shooting.is_none()) {
         return None;
     }
-    let method = if settings.shooting.is_some() {
-        "multiple shooting"
-    } else {
-        "closed-loop refinement"
+    // The closed-loop refinement, where it is the last refinement asked for.
+    let closed_loop = settings
+        .refine
+        .as_ref()
+        .filter(|_| settings.shooting.is_none());
+    let method = match closed_loop {
+        Some(_) => "closed-loop refinement",
+        None => "multiple shooting",
     };
     let mut at = report.estimate.apply(robot);
     at.friction.gaussian = report.gaussian;
@@ -365,14 +369,18 @@ fn own_twin(
             .iter()
             .enumerate()
             .map(|(k, log)| {
-                let noise = LogNoise::of(log);
+                // The log's noise as the checks found it.
+                let noise = match report.checks.as_ref().and_then(|f| f.noise.get(k)) {
+                    Some(n) => *n,
+                    None => LogNoise::of(log),
+                };
                 let seed = seed.wrapping_add(k as u64);
-                match (&settings.refine, &settings.shooting) {
+                match closed_loop {
                     // The closed-loop refinement simulates the loop on the reference:
                     // so is its twin written.
-                    (Some(r), None) => closed_loop_twin(log, &at, r, &noise, seed),
+                    Some(r) => closed_loop_twin(log, &at, r, &noise, seed),
                     // Multiple shooting is driven by the logged torque: the checks' twin.
-                    _ => twin_log(
+                    None => twin_log(
                         log,
                         &at,
                         &noise,
@@ -403,12 +411,10 @@ fn own_twin(
             status: fitted.status.name(),
             // The closed-loop refinement's output error on the log against its twin's.
             residual_ratio: match (&report.refinement, &fitted.refinement) {
-                (Some(log), Some(twin)) if settings.shooting.is_none() => {
-                    checks::own::residual_ratio(
-                        (log.rms_position.1, log.rms_torque.1),
-                        (twin.rms_position.1, twin.rms_torque.1),
-                    )
-                }
+                (Some(log), Some(twin)) if closed_loop.is_some() => checks::own::residual_ratio(
+                    (log.rms_position.1, log.rms_torque.1),
+                    (twin.rms_position.1, twin.rms_torque.1),
+                ),
                 _ => None,
             },
         })
@@ -507,27 +513,7 @@ pub fn identify(
         );
         checks::apply(&mut report, &found, c);
         if let Some(own) = own_twin(&report, logs, robot, settings, &inner, c) {
-            if let (Ok(o), Some(found)) = (&own, report.checks.as_ref()) {
-                let excitation = found.excitation;
-                checks::own::apply(&mut report.parameters, o, &c.thresholds, &excitation);
-            }
-            if let Some(found) = report.checks.as_mut() {
-                if let Ok(o) = &own {
-                    if let Some(ratio) = o
-                        .residual_ratio
-                        .filter(|_| o.residual_above(c.thresholds.residual_ratio))
-                    {
-                        found.findings.push(checks::Finding {
-                            kind: checks::CheckKind::Residual,
-                            message: format!(
-                                "the {} leaves {ratio:.2} times its own twin's output error                                  on the log: the refined closed loop does not reproduce it;                                  every refined interval is widened by that and flagged",
-                                o.method
-                            ),
-                        });
-                    }
-                }
-                found.own_twin = Some(own);
-            }
+            checks::own::apply(&mut report, own, &c.thresholds);
         }
         progress("checks", 1.0);
     }

@@ -13,8 +13,8 @@
 //! again, and the refinement's error at the refined values is what the interval needs.
 
 use super::flags::{self, FlagKind, Thresholds};
-use super::{percent, suggested_experiment, LogExcitation};
-use crate::report::ParameterEstimate;
+use super::{percent, suggested_experiment, CheckKind, Finding, LogExcitation};
+use crate::report::{FitReport, ParameterEstimate};
 
 /// What the refinement's own twin showed.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,9 +34,10 @@ pub struct OwnTwin {
 }
 
 impl OwnTwin {
-    /// Whether the log's output error is more than `threshold` times the twin's.
-    pub fn residual_above(&self, threshold: f64) -> bool {
-        self.residual_ratio.is_some_and(|r| r > threshold)
+    /// The residual ratio where it is above `threshold`: the refined closed loop does not
+    /// reproduce the log.
+    pub fn ratio_above(&self, threshold: f64) -> Option<f64> {
+        self.residual_ratio.filter(|r| *r > threshold)
     }
 }
 
@@ -57,28 +58,53 @@ pub fn residual_ratio(log: ([f64; 2], [f64; 2]), twin: ([f64; 2], [f64; 2])) -> 
         .then(|| ratios.iter().copied().fold(0.0, f64::max))
 }
 
+/// Apply the own twin's outcome to `report`, whose checks have run: widen and flag its
+/// parameters ([`widen_and_flag`]), find model error where the log's output error is above
+/// the twin's by more than [`Thresholds::residual_ratio`], and record the twin (or why it
+/// could not run) in the checks.
+pub fn apply(report: &mut FitReport, own: Result<OwnTwin, String>, t: &Thresholds) {
+    let Some(checks) = report.checks.as_mut() else {
+        return;
+    };
+    if let Ok(o) = &own {
+        widen_and_flag(&mut report.parameters, o, t, &checks.excitation);
+        if let Some(ratio) = o.ratio_above(t.residual_ratio) {
+            checks.findings.push(Finding {
+                kind: CheckKind::Residual,
+                message: format!(
+                    "the {} leaves {ratio:.2} times its own twin's output error on the log: \
+                     the refined closed loop does not reproduce it; every refined interval \
+                     is widened by that and flagged",
+                    o.method
+                ),
+            });
+        }
+    }
+    checks.own_twin = Some(own);
+}
+
 /// Widen each interval of `parameters` (a report's) by the own twin's error, in
 /// quadrature, and flag the parameters it leaves too uncertain (not those already flagged
 /// for too little excitation). Where the log's output error is above the twin's by more
 /// than [`Thresholds::residual_ratio`], the refined closed loop does not reproduce the log:
 /// every interval is widened by that ratio as well, and every parameter flagged for model
 /// error.
-pub fn apply(
+fn widen_and_flag(
     parameters: &mut [ParameterEstimate],
     own: &OwnTwin,
     t: &Thresholds,
     e: &LogExcitation,
 ) {
-    let above = own
-        .residual_ratio
-        .filter(|_| own.residual_above(t.residual_ratio));
+    let above = own.ratio_above(t.residual_ratio);
     for (p, err) in parameters.iter_mut().zip(&own.error) {
         let before = p.std_error;
         let widened = flags::widened(before, *err) * above.unwrap_or(1.0);
         p.widen_to(widened);
         if let Some(ratio) = above {
             let reason = format!(
-                "model error: the {} leaves {ratio:.2} times its own twin's output error on                  the log, so the refined model does not reproduce it, and {} is the fit's                  value, not the robot's",
+                "model error: the {} leaves {ratio:.2} times its own twin's output error on \
+                 the log, so the refined model does not reproduce it, and {} is the fit's \
+                 value, not the robot's",
                 own.method, p.name
             );
             let experiment = suggested_experiment(p, FlagKind::ModelError, e);
@@ -131,7 +157,7 @@ mod tests {
             acceleration: [1.0, 1.0],
             duration: 20.0,
         };
-        apply(&mut p, &own, &Thresholds::default(), &e);
+        widen_and_flag(&mut p, &own, &Thresholds::default(), &e);
         assert!((p[0].std_error - 0.1f64.hypot(0.3)).abs() < 1e-15);
         assert!(p[0].determined, "{:?}", p[0].reason);
         assert!((p[1].std_error - 0.1f64.hypot(0.6)).abs() < 1e-15);
@@ -155,7 +181,7 @@ mod tests {
             ..own.clone()
         };
         assert_eq!(far.residual_ratio, Some(3.0));
-        apply(&mut q, &far, &Thresholds::default(), &e);
+        widen_and_flag(&mut q, &far, &Thresholds::default(), &e);
         assert!((q[0].std_error - 3.0 * 0.1f64.hypot(0.3)).abs() < 1e-15);
         assert!((q[2].std_error - 0.3).abs() < 1e-15);
         assert!(q.iter().all(|p| !p.determined
