@@ -238,6 +238,14 @@ fn checks_table(c: &Checks) -> Table {
     match &c.twin {
         Some(Ok(twin)) => {
             t.insert("twin_rms_tau".into(), floats(&twin.rms));
+            t.insert(
+                "twin_residual_mean_tau".into(),
+                floats(&twin.mean.map(|m| m.0)),
+            );
+            t.insert(
+                "twin_residual_mean_std_error".into(),
+                floats(&twin.mean.map(|m| if m.1.is_finite() { m.1 } else { 0.0 })),
+            );
             t.insert("twin_drive".into(), drive_table(&twin.drive));
         }
         Some(Err(why)) => {

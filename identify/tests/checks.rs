@@ -515,7 +515,13 @@ fn a_torque_offset_is_found_from_the_residual_mean_and_not_once_fitted() {
     };
     let plain = report_of(&e.log, &FitSettings::default());
     let checks = plain.checks.as_ref().unwrap();
-    assert_eq!(offset_found(&plain), 2, "{:?}", checks.findings);
+    // Joint 1's mean is beyond zero and beyond the twin's; joint 2's (6.6 standard errors
+    // from zero) is about 3.0 combined standard errors from the twin's, at the threshold.
+    assert!(offset_found(&plain) >= 1, "{:?}", checks.findings);
+    assert!(checks
+        .findings
+        .iter()
+        .any(|f| f.kind == CheckKind::Offset && f.message.starts_with("joint 1:")));
     for i in 0..2 {
         // The mean has the offset's sign (the friction levels take up part of it).
         assert!(checks.mean[i].0 * e.offset[i] > 0.0, "{:?}", checks.mean);
@@ -523,7 +529,7 @@ fn a_torque_offset_is_found_from_the_residual_mean_and_not_once_fitted() {
     assert!(checks
         .findings
         .iter()
-        .any(|f| f.message.contains("--offset")));
+        .any(|f| f.message.contains("--offset") && f.message.contains("from the twin's")));
     let fitted = report_of(
         &e.log,
         &FitSettings {
@@ -532,6 +538,27 @@ fn a_torque_offset_is_found_from_the_residual_mean_and_not_once_fitted() {
         },
     );
     assert_eq!(offset_found(&fitted), 0);
+}
+
+#[test]
+fn the_methods_own_residual_mean_is_not_taken_for_an_offset() {
+    // pid-fast robot 1 (no offset): joint 2's residual mean is more than 3 standard errors
+    // from zero, and the twin's fit leaves about as much, so it is the method's own.
+    let e = generate(&class("pid-fast"), 1, 1).unwrap();
+    let report = report_of(&e.log, &FitSettings::default());
+    let checks = report.checks.as_ref().unwrap();
+    let (m, se) = checks.mean[1];
+    assert!((m / se).abs() > 3.0, "{:?}", checks.mean);
+    let Some(Ok(twin)) = &checks.twin else {
+        panic!("the twin ran")
+    };
+    let (mt, set) = twin.mean[1];
+    assert!(((m - mt) / se.hypot(set)).abs() < 3.0, "{:?}", twin.mean);
+    assert!(
+        checks.findings.iter().all(|f| f.kind != CheckKind::Offset),
+        "{:?}",
+        checks.findings
+    );
 }
 
 #[test]

@@ -380,6 +380,13 @@ fn checks_markdown(report: &FitReport) -> String {
         "| residual mean ± standard error (N·m) | {:+.5} ± {:.5} | {:+.5} ± {:.5} |",
         c.mean[0].0, c.mean[0].1, c.mean[1].0, c.mean[1].1
     );
+    if let Some(Ok(t)) = &c.twin {
+        let _ = writeln!(
+            s,
+            "| the same on the twin (N·m) | {:+.5} ± {:.5} | {:+.5} ± {:.5} |",
+            t.mean[0].0, t.mean[0].1, t.mean[1].0, t.mean[1].1
+        );
+    }
     let _ = writeln!(
         s,
         "| floor of the log's noise alone (N·m) | {:.5} | {:.5} |",

@@ -32,7 +32,10 @@
 //!   the matrix had been run with the others. The method's own residual mean is not quite
 //!   zero on a model without an offset: on seeds 1 and 2, 4 of 70 logs without an offset
 //!   each reach 3.1–3.8, against 6.0–31 on the worse joint of every log with one; see
-//!   identify/BENCHMARKS.md. The threshold was not moved to suit them.)
+//!   identify/BENCHMARKS.md. The threshold was not moved to suit them. The same
+//!   threshold applies to the log's mean less the twin's over their combined standard
+//!   error: the twin's fit leaves the method's own mean, which a log without an offset
+//!   shares, and a finding needs both.)
 //! - [`Thresholds::concentration_ratio`] = 2: the share of the residual energy near
 //!   reversals or at rest is a mean over the log's 10 to 40 reversals or dwells, relative
 //!   standard deviation `√(2/20)` ≈ 32 % with 20, so the ratio of the log's and the twin's
@@ -188,6 +191,27 @@ pub fn halves_z(a: f64, se_a: f64, b: f64, se_b: f64, method: f64) -> f64 {
     }
 }
 
+/// A torque offset's z-scores: the residual's mean `(m, se)` over its standard error, and
+/// (where the twin's mean `(m_t, se_t)` is known and finite) the log's mean less the
+/// twin's over their combined standard error, `(m − m_t)/√(se² + se_t²)`. `Some` where
+/// both exceed `threshold` in size (the first alone without a twin): the mean is beyond
+/// zero and beyond the method's own. `None` where `se` is not finite and positive.
+pub fn offset_z(
+    mean: (f64, f64),
+    twin: Option<(f64, f64)>,
+    threshold: f64,
+) -> Option<(f64, Option<f64>)> {
+    let (m, se) = mean;
+    if !(se.is_finite() && se > 0.0 && m.is_finite()) {
+        return None;
+    }
+    let z = m / se;
+    let zt = twin
+        .filter(|(mt, set)| mt.is_finite() && set.is_finite())
+        .map(|(mt, set)| (m - mt) / se.hypot(set));
+    (z.abs() > threshold && zt.is_none_or(|zt| zt.abs() > threshold)).then_some((z, zt))
+}
+
 /// The standard error widened by the method's error on the log's twin, added in
 /// quadrature: `√(se² + e²)`. With one twin, `e` is the bias plus one draw of the noise;
 /// adding it in full covers the bias whenever `|e|` is at least the bias, and widens an
@@ -236,6 +260,22 @@ mod tests {
         assert_eq!(strongest_correlation(&row, 0, 0.999), None);
         // Its own entry never counts.
         assert_eq!(strongest_correlation(&[1.0, 0.5], 0, 0.99), None);
+    }
+
+    #[test]
+    fn an_offset_is_a_mean_beyond_zero_and_beyond_the_twins() {
+        // Without a twin: beyond zero suffices.
+        assert_eq!(offset_z((0.04, 0.01), None, 3.0), Some((4.0, None)));
+        assert_eq!(offset_z((0.02, 0.01), None, 3.0), None);
+        // The twin leaves about as much: the method's own mean, not an offset.
+        assert_eq!(offset_z((0.04, 0.01), Some((0.03, 0.01)), 3.0), None);
+        // The twin leaves none: an offset.
+        let (z, zt) = offset_z((0.05, 0.01), Some((0.0, 0.01)), 3.0).expect("found");
+        assert!((z - 5.0).abs() < 1e-12 && (zt.expect("twin") - 5.0 / 2f64.sqrt()).abs() < 1e-12);
+        // A twin without a standard error is not counted; no standard error, no finding.
+        assert!(offset_z((0.04, 0.01), Some((0.04, f64::INFINITY)), 3.0).is_some());
+        assert_eq!(offset_z((0.04, f64::INFINITY), None, 3.0), None);
+        assert_eq!(offset_z((f64::NAN, 0.01), None, 3.0), None);
     }
 
     #[test]

@@ -25,8 +25,9 @@
 //!    there, within the threshold of the log's), the excess is a note, not a finding: the
 //!    method's error under a loop the fit does not know may account for it (the intervals
 //!    are widened and the friction law's shape flagged all the same). And the residual's
-//!    mean per joint against its standard error ([`Dataset::residual_mean`]): a constant
-//!    torque offset, which `--offset` fits.
+//!    mean per joint against its standard error ([`Dataset::residual_mean`]), beyond both
+//!    zero and the twin's mean (the method's own): a constant torque offset, which
+//!    `--offset` fits.
 //! 4. **The flag rules** ([`flags`]) on each parameter: at a bound, too little excitation,
 //!    a correlation near ±1, the method's error on the twin, disagreeing halves; and, on a
 //!    log whose residual is above the twin's (3), the parameters of the friction law's
@@ -161,6 +162,9 @@ pub struct TwinCheck {
     pub rms: [f64; 2],
     /// Where the twin's residual lies.
     pub regimes: [RegimeShares; 2],
+    /// The twin's residual mean per joint and its standard error, as [`Checks::mean`]
+    /// (N·m): the method's own, which a log's mean must exceed to show an offset.
+    pub mean: [(f64, f64); 2],
     /// The second twin of the bias correction, if it ran: what it showed, or why it
     /// could not run.
     pub correction: Option<Result<BiasCorrection, String>>,
@@ -550,18 +554,17 @@ pub fn check(
             })
             .collect()
     };
-    // A twin's residual RMS per joint under its own fit, and where it lies.
-    let residual_figures = |twins: &[ExperimentLog],
-                            fit: &FitReport,
-                            which: &str|
-     -> Result<([f64; 2], [RegimeShares; 2]), String> {
-        let data = Dataset::prepare(twins, robot, fit_settings)
-            .map_err(|e| format!("the {which} could not be prepared: {e}"))?;
-        Ok((
-            data.residual_rms(&fit.estimate),
-            data.regime_shares(&fit.estimate),
-        ))
-    };
+    // A twin's residual under its own fit: its RMS per joint, where it lies, and its mean.
+    let residual_figures =
+        |twins: &[ExperimentLog], fit: &FitReport, which: &str| -> Result<Residual, String> {
+            let data = Dataset::prepare(twins, robot, fit_settings)
+                .map_err(|e| format!("the {which} could not be prepared: {e}"))?;
+            Ok(Residual {
+                rms: data.residual_rms(&fit.estimate),
+                regimes: data.regime_shares(&fit.estimate),
+                mean: data.residual_mean(&fit.estimate, fit_settings.covariance_block),
+            })
+        };
     // The twins of every log at `at` driven by `drive` with noise from `seed`, their fit,
     // and the fit's values less `at_values` (the method's error); `which` names the twin in
     // the messages.
@@ -585,7 +588,7 @@ pub fn check(
     let twin = settings.twin.then(|| -> Result<TwinCheck, String> {
         let (twins, fit, raw) = fit_twin(&fitted, &values, &settings.drive, settings.seed, "twin")?;
         // The twin's residual figures, and its logs and data dropped before the next twins.
-        let (twin_rms, twin_regimes) = residual_figures(&twins, &fit, "twin")?;
+        let twin_residual = residual_figures(&twins, &fit, "twin")?;
         drop(twins);
         let correction = (settings.correct_bias && same_method).then(|| {
             let start = within_bounds(
@@ -618,7 +621,7 @@ pub fn check(
             |drive| -> Result<DriveSpread, String> {
                 let (twins, fit, error) =
                     fit_twin(&fitted, &values, &drive, settings.seed, "third twin")?;
-                let (rms, regimes) = residual_figures(&twins, &fit, "third twin")?;
+                let Residual { rms, regimes, .. } = residual_figures(&twins, &fit, "third twin")?;
                 Ok(DriveSpread {
                     drive,
                     error: error.iter().zip(&raw).map(|(e, b0)| e - b0).collect(),
@@ -641,8 +644,9 @@ pub fn check(
                 })
                 .collect(),
             segments: parts.as_ref().map(Vec::len),
-            rms: twin_rms,
-            regimes: twin_regimes,
+            rms: twin_residual.rms,
+            regimes: twin_residual.regimes,
+            mean: twin_residual.mean,
             status: fit.status.name(),
             estimate: fit.estimate,
             correction,
@@ -782,17 +786,28 @@ pub fn check(
             }
         }
     }
+    let twin_mean = match &checks.twin {
+        Some(Ok(tw)) => Some(tw.mean),
+        _ => None,
+    };
     for i in 0..2 {
-        let (m, se) = checks.mean[i];
-        let z = m / se;
-        if se.is_finite() && se > 0.0 && z.abs() > t.offset_z {
+        let (m, _) = checks.mean[i];
+        let twin = twin_mean.map(|tm| tm[i]);
+        if let Some((z, zt)) = flags::offset_z(checks.mean[i], twin, t.offset_z) {
+            // Beyond the twin's mean too: the method leaves a mean of its own.
+            let twin_words = zt.zip(twin).map_or(String::new(), |(zt, (mt, _))| {
+                format!(
+                    " and {:.1} from the twin's ({mt:+.4} N·m, the method's own)",
+                    zt.abs()
+                )
+            });
             checks.findings.push(Finding {
                 kind: CheckKind::Offset,
                 message: format!(
                     "joint {}: the residual's mean is {m:+.4} N·m, {:.1} standard errors from \
-                     zero: a constant torque offset (a torque sensor's or a current \
-                     measurement's bias) that the model lacks and the friction levels take up; \
-                     fit it with --offset",
+                     zero{twin_words}: a constant torque offset (a torque sensor's or a \
+                     current measurement's bias) that the model lacks and the friction levels \
+                     take up; fit it with --offset",
                     i + 1,
                     z.abs()
                 ),
@@ -818,6 +833,13 @@ pub fn check(
     }
     checks.widened_by_twin = same_method && matches!(checks.twin, Some(Ok(_)));
     checks
+}
+
+/// A twin's residual under its own fit.
+struct Residual {
+    rms: [f64; 2],
+    regimes: [RegimeShares; 2],
+    mean: [(f64, f64); 2],
 }
 
 /// What the third twin showed beside a residual check's excess over the first twin's:
