@@ -512,6 +512,7 @@ pub fn identify(
             },
         );
         checks::apply(&mut report, &found, c);
+        checks::disagreement::apply(&mut report, &c.thresholds);
         if let Some(own) = own_twin(&report, logs, robot, settings, &inner, c) {
             checks::own::apply(&mut report, own, &c.thresholds);
         }

@@ -294,6 +294,9 @@ fn checks_table(c: &Checks) -> Table {
             None => {}
         }
     }
+    if let Some(d) = &c.separable_difference {
+        t.insert("separable_difference".into(), floats(d));
+    }
     match &c.own_twin {
         Some(Ok(own)) => {
             t.insert("own_twin_method".into(), Value::String(own.method.into()));

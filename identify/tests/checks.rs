@@ -591,16 +591,19 @@ fn a_refined_fit_is_widened_by_its_own_error_on_a_closed_loop_twin() {
     // The refined loop reproduces this log as it reproduces its twin.
     let ratio = own.residual_ratio.expect("a closed-loop ratio");
     assert!((0.5..1.5).contains(&ratio), "ratio {ratio}");
+    // Before the own twin, the difference from the corrected separable fit.
+    let difference = found.separable_difference.as_ref().expect("a difference");
     let mut wider = 0;
-    for ((a, b), err) in plain
+    for (((a, b), err), d) in plain
         .parameters
         .iter()
         .zip(&checked.parameters)
         .zip(&own.error)
+        .zip(difference)
     {
         assert_eq!(a.value, b.value, "{}", a.name);
-        assert!(err.is_finite(), "{}: {err}", a.name);
-        let expected = (a.std_error * found.scale_factor).hypot(*err);
+        assert!(err.is_finite() && d.is_finite(), "{}: {err}, {d}", a.name);
+        let expected = (a.std_error * found.scale_factor).hypot(*d).hypot(*err);
         assert!(
             (b.std_error - expected).abs() <= 1e-12 * expected,
             "{}: {} against {expected}",
@@ -623,6 +626,58 @@ fn a_refined_fit_is_widened_by_its_own_error_on_a_closed_loop_twin() {
     assert_eq!(
         checks["own_twin_error"].as_array().map(Vec::len),
         Some(own.error.len())
+    );
+}
+
+#[test]
+fn a_refinement_that_parts_from_the_separable_fit_is_widened_by_the_difference() {
+    // pid-fast robot 7: the closed-loop refinement stops at its iteration limit with ωs,
+    // d and c tens of their refinement's standard errors from the truth, on a log its
+    // loop reproduces about as well as its own twin (so neither the own twin nor the
+    // residual check widens them enough). The separable fit, corrected by its error on
+    // the twin, parts from it there; the difference widens the refined intervals to hold
+    // the truth.
+    let c = class("pid-fast");
+    let e = generate(&c, 7, 1).unwrap();
+    let settings = FitSettings {
+        refine: Some(scara_identify::RefineSettings {
+            controller: c.controller.law(),
+            ..scara_identify::RefineSettings::default()
+        }),
+        drive_period: Some(c.timing().control_period),
+        ..FitSettings::default()
+    };
+    let report = report_of(&e.log, &settings);
+    let found = report.checks.as_ref().unwrap();
+    let difference = found.separable_difference.as_ref().expect("a difference");
+    let truth = scara_identify::evaluation::true_values(&e.truth, &c.mismatch);
+    for name in ["ws", "d", "c"] {
+        let k = scara_identify::PARAM_NAMES
+            .iter()
+            .position(|n| *n == name)
+            .unwrap();
+        let p = report.parameter(name).unwrap();
+        let t = truth[k].unwrap();
+        // Far off in the refinement's own statistics, held by the widened interval.
+        assert!(
+            (p.value - t).abs() > 10.0 * p.statistical_error,
+            "{name}: {} against {t}",
+            p.value
+        );
+        assert!(p.std_error >= difference[k].abs(), "{name}");
+        assert!(p.determined, "{name}: {:?}", p.reason);
+        assert!(
+            p.ci95.0 <= t && t <= p.ci95.1,
+            "{name}: {:?} against {t}",
+            p.ci95
+        );
+    }
+    let text = fitted_toml(&fitted_params(&report)).unwrap();
+    let back: FittedParams = toml::from_str(&text).unwrap();
+    let checks = back.fit.as_ref().unwrap()["checks"].as_table().unwrap();
+    assert_eq!(
+        checks["separable_difference"].as_array().map(Vec::len),
+        Some(difference.len())
     );
 }
 

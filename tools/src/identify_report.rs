@@ -211,6 +211,10 @@ pub(crate) fn report_markdown(
             "needed no swap"
         }
     );
+    let difference = report
+        .checks
+        .as_ref()
+        .and_then(|c| c.separable_difference.as_deref());
     match &report.refinement {
         None if report.shooting.is_some() => {
             let r = report.shooting.as_ref().expect("checked");
@@ -234,7 +238,7 @@ pub(crate) fn report_markdown(
                 r.rms_angle.1[1]
             );
             s += "\n";
-            s += &separable_table(&r.separable);
+            s += &separable_table(&r.separable, difference);
         }
         None => {
             s += "- Standard errors come from the Jacobian at the optimum with a batch-means sandwich \
@@ -264,11 +268,17 @@ pub(crate) fn report_markdown(
             s += "- The refined standard errors come from the output error's Jacobian with an \
                   overlapping-batch-means sandwich covariance (2 s windows: output errors under \
                   a closed loop stay correlated for seconds). The simulated controller sees the \
-                  encoder error taken from the log (logged angle minus its 150 Hz low-pass). These \
-                  intervals are too narrow: on `scara synth` logs the truth lies inside only 4 \
-                  to 6 of the 13 (seeds 11, 3, 5), with ωs, d, c, l biased by 2–3 % (the part of \
-                  the encoder error a low-pass cannot separate from the motion is not \
-                  simulated). Treat them as a lower bound on the uncertainty.\n";
+                  encoder error taken from the log (logged angle minus its 150 Hz low-pass).";
+            if difference.is_some() {
+                s += " The checks widen them by the refinement's error on its own twin and by \
+                      its difference from the separable fit (below).\n";
+            } else {
+                s += " Without the checks these intervals are too narrow: on `scara synth` logs \
+                      the truth lies inside only 6 or 7 of the 13 (seeds 11, 3, 5), with ωs, d, \
+                      c, l biased by 2–3 % (the part of the encoder error a low-pass cannot \
+                      separate from the motion is not simulated). Treat them as a lower bound \
+                      on the uncertainty.\n";
+            }
             if r.status != FitStatus::Converged {
                 s += "- The search stopped at its iteration limit: the closed loop's output is \
                       rough in the parameters near velocity reversals, and the last steps were \
@@ -276,7 +286,7 @@ pub(crate) fn report_markdown(
                       them for a converged fit.\n";
             }
             s += "\n";
-            s += &separable_table(&r.separable);
+            s += &separable_table(&r.separable, difference);
         }
     }
     s += "\n## Correlation matrix\n\n";
@@ -495,6 +505,13 @@ fn checks_markdown(report: &FitReport) -> String {
         }
         None => {}
     }
+    if c.separable_difference.is_some() {
+        s += "\nThe refinement started from the separable fit, whose own error on the twin \
+              above (written at the refined values) corrects it; the two methods err \
+              differently, and the log does not say which is nearer the truth, so the refined \
+              values' difference from the corrected separable fit (the table under \
+              \"How to read this\") is added to each refined interval in quadrature too.\n";
+    }
     s
 }
 
@@ -519,13 +536,29 @@ fn notes(p: &ParameterEstimate) -> Vec<String> {
     note
 }
 
-/// The separable estimate a refinement started from, as a table.
-fn separable_table(e: &Estimate) -> String {
-    let mut table = Table::new(["parameter", "separable fit"]);
-    for (n, v) in PARAM_NAMES.iter().zip(e.values()) {
-        table.row([n.to_string(), format!("{v:.5}")]);
+/// The separable estimate a refinement started from, as a table; with the refined values'
+/// difference from it, corrected by its error on the twin, where the checks gave one.
+fn separable_table(e: &Estimate, difference: Option<&[f64]>) -> String {
+    match difference {
+        None => {
+            let mut table = Table::new(["parameter", "separable fit"]);
+            for (n, v) in PARAM_NAMES.iter().zip(e.values()) {
+                table.row([n.to_string(), format!("{v:.5}")]);
+            }
+            table.render()
+        }
+        Some(d) => {
+            let mut table = Table::new([
+                "parameter",
+                "separable fit",
+                "refined less the separable fit corrected by its error on the twin",
+            ]);
+            for ((n, v), d) in PARAM_NAMES.iter().zip(e.values()).zip(d) {
+                table.row([n.to_string(), format!("{v:.5}"), format!("{d:+.5}")]);
+            }
+            table.render()
+        }
     }
-    table.render()
 }
 
 #[cfg(test)]

@@ -46,6 +46,7 @@
 //! Group's scale factor for inconsistent data), since the model or the method then leaves
 //! out something the intervals cannot know of.
 
+pub mod disagreement;
 pub mod flags;
 mod long;
 pub mod noise;
@@ -386,6 +387,10 @@ pub struct Checks {
     /// The refinement's own twin, where the report is a refinement's and the twin ran
     /// ([`own`]): what it showed, or why it could not run.
     pub own_twin: Option<Result<own::OwnTwin, String>>,
+    /// Where the report is a refinement's and the twin ran, the refined values less the
+    /// separable estimate corrected by the separable fit's error on the twin, per parameter
+    /// (report order): added to each refined interval ([`disagreement`]).
+    pub separable_difference: Option<Vec<f64>>,
 }
 
 impl Checks {
@@ -700,6 +705,7 @@ pub fn check(
         findings: Vec::new(),
         notes: Vec::new(),
         own_twin: None,
+        separable_difference: None,
     };
     if let Some(ratio) = checks.residual_ratio() {
         let Some(Ok(tw)) = &checks.twin else {
