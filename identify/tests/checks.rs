@@ -36,6 +36,18 @@ fn report_of(log: &ExperimentLog, settings: &FitSettings) -> FitReport {
     .report
 }
 
+/// The closed-loop refinement with the class's controller and drive period, and the checks.
+fn refined_as_logged(c: &ClassSpec) -> FitSettings {
+    FitSettings {
+        refine: Some(scara_identify::RefineSettings {
+            controller: c.controller.law(),
+            ..scara_identify::RefineSettings::default()
+        }),
+        drive_period: Some(c.timing().control_period),
+        ..FitSettings::default()
+    }
+}
+
 /// Whether `p`'s reason says `words`.
 fn says(p: &ParameterEstimate, words: &str) -> bool {
     p.reason.as_deref().is_some_and(|r| r.contains(words))
@@ -639,14 +651,7 @@ fn a_refinement_that_parts_from_the_separable_fit_is_widened_by_the_difference()
     // the truth.
     let c = class("pid-fast");
     let e = generate(&c, 7, 1).unwrap();
-    let settings = FitSettings {
-        refine: Some(scara_identify::RefineSettings {
-            controller: c.controller.law(),
-            ..scara_identify::RefineSettings::default()
-        }),
-        drive_period: Some(c.timing().control_period),
-        ..FitSettings::default()
-    };
+    let settings = refined_as_logged(&c);
     let report = report_of(&e.log, &settings);
     let found = report.checks.as_ref().unwrap();
     let difference = found.separable_difference.as_ref().expect("a difference");
@@ -689,14 +694,7 @@ fn a_refined_fit_that_does_not_reproduce_its_log_is_found_out() {
     // every parameter flagged for model error.
     let c = class("baseline-synth");
     let e = generate(&c, 5, 1).unwrap();
-    let settings = FitSettings {
-        refine: Some(scara_identify::RefineSettings {
-            controller: c.controller.law(),
-            ..scara_identify::RefineSettings::default()
-        }),
-        drive_period: Some(c.timing().control_period),
-        ..FitSettings::default()
-    };
+    let settings = refined_as_logged(&c);
     let report = report_of(&e.log, &settings);
     let found = report.checks.as_ref().unwrap();
     let Some(Ok(own)) = &found.own_twin else {

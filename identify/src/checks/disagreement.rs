@@ -14,8 +14,9 @@
 //! error there is the separable fit's error near the refined values (identify/BENCHMARKS.md,
 //! "The refinement against the separable fit").
 
-use super::flags::{self, FlagKind, Thresholds};
-use super::{percent, suggested_experiment, within_bounds, LogExcitation};
+use super::flags::{self, Thresholds};
+use super::own::flag_if_too_uncertain;
+use super::{percent, within_bounds, LogExcitation};
 use crate::report::{FitReport, ParameterEstimate};
 
 /// Per parameter (report order), the refined value less the separable estimate it started
@@ -72,23 +73,14 @@ fn widen_and_flag(
         let before = p.std_error;
         let widened = flags::widened(before, *d);
         p.widen_to(widened);
-        let excitation = p
-            .reason
-            .as_deref()
-            .is_some_and(|r| r.contains("too little excitation"));
-        if !excitation
-            && !flags::too_uncertain(p.value, before, t.relative_error)
-            && flags::too_uncertain(p.value, widened, t.relative_error)
-        {
-            let reason = format!(
+        flag_if_too_uncertain(p, before, widened, t, e, |p| {
+            format!(
                 "method error: the refinement and the separable fit (corrected by its error \
                  on the log's simulated twin) differ on {} by {} of its value",
                 p.name,
                 percent(flags::relative_error(p.value, *d))
-            );
-            let experiment = suggested_experiment(p, FlagKind::MethodError, e);
-            p.flag(reason, experiment);
-        }
+            )
+        });
     }
 }
 

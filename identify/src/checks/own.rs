@@ -111,24 +111,41 @@ fn widen_and_flag(
             p.flag(reason, experiment);
             continue;
         }
-        let excitation = p
-            .reason
-            .as_deref()
-            .is_some_and(|r| r.contains("too little excitation"));
-        if !excitation
-            && !flags::too_uncertain(p.value, before, t.relative_error)
-            && flags::too_uncertain(p.value, widened, t.relative_error)
-        {
-            let reason = format!(
+        flag_if_too_uncertain(p, before, widened, t, e, |p| {
+            format!(
                 "method error: on a simulated twin of this log the {} misses {} by {} of \
                  its value",
                 own.method,
                 p.name,
                 percent(flags::relative_error(p.value, *err))
-            );
-            let experiment = suggested_experiment(p, FlagKind::MethodError, e);
-            p.flag(reason, experiment);
-        }
+            )
+        });
+    }
+}
+
+/// Flag `p` for method error, with `reason`, where widening its standard error from
+/// `before` to `widened` made it too uncertain for its value
+/// ([`Thresholds::relative_error`]); not where it is flagged for too little excitation
+/// already.
+pub(super) fn flag_if_too_uncertain(
+    p: &mut ParameterEstimate,
+    before: f64,
+    widened: f64,
+    t: &Thresholds,
+    e: &LogExcitation,
+    reason: impl FnOnce(&ParameterEstimate) -> String,
+) {
+    let excitation = p
+        .reason
+        .as_deref()
+        .is_some_and(|r| r.contains("too little excitation"));
+    if !excitation
+        && !flags::too_uncertain(p.value, before, t.relative_error)
+        && flags::too_uncertain(p.value, widened, t.relative_error)
+    {
+        let reason = reason(p);
+        let experiment = suggested_experiment(p, FlagKind::MethodError, e);
+        p.flag(reason, experiment);
     }
 }
 
