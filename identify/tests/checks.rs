@@ -687,6 +687,37 @@ fn a_refinement_that_parts_from_the_separable_fit_is_widened_by_the_difference()
 }
 
 #[test]
+fn a_refinement_started_in_a_corner_of_the_friction_law_is_flagged_with_it() {
+    // pid-soft-gentle robot 6 of seed 5: the separable fit, corrected by its error on the
+    // twin, has a friction level on its bound; the refinement starts there, stays just off
+    // the bound and agrees with it on a law far from the truth (fv2 some 70 times it), so
+    // the disagreement does not widen its intervals enough. The law's shape is flagged.
+    let c = class("pid-soft-gentle");
+    let e = generate(&c, 6, 5).unwrap();
+    let report = report_of(&e.log, &refined_as_logged(&c));
+    let truth = scara_identify::evaluation::true_values(&e.truth, &c.mismatch);
+    let mut outside = 0;
+    for name in ["fv2", "ws", "d", "c"] {
+        let p = report.parameter(name).unwrap();
+        assert!(
+            !p.determined && says(p, "the refinement started in that corner"),
+            "{name}: {:?}",
+            p.reason
+        );
+        let k = scara_identify::PARAM_NAMES
+            .iter()
+            .position(|n| *n == name)
+            .unwrap();
+        let t = truth[k].unwrap();
+        if !(p.ci95.0 <= t && t <= p.ci95.1) {
+            outside += 1;
+        }
+    }
+    // Without the flags these intervals would be promises broken.
+    assert!(outside >= 3, "{outside} of 4 intervals miss the truth");
+}
+
+#[test]
 fn a_refined_fit_that_does_not_reproduce_its_log_is_found_out() {
     // baseline-synth robot 5: the closed-loop refinement stops at fs2 27 standard errors off
     // the truth, leaving about four times its own twin's torque error on joint 2. The

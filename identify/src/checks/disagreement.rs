@@ -14,15 +14,19 @@
 //! error there is the separable fit's error near the refined values (identify/BENCHMARKS.md,
 //! "The refinement against the separable fit").
 
-use super::flags::{self, Thresholds};
+use super::flags::{self, FlagKind, Thresholds};
 use super::own::flag_if_too_uncertain;
-use super::{percent, within_bounds, LogExcitation};
+use super::{
+    friction_level, friction_shape, percent, suggested_experiment, within_bounds, LogExcitation,
+    POSITIVE_FLOOR,
+};
+use crate::params::{Bound, Parameter, NP};
 use crate::report::{FitReport, ParameterEstimate};
 
-/// Per parameter (report order), the refined value less the separable estimate it started
-/// from corrected by the separable fit's error on the checks' twin; `None` where the report
+/// The separable estimate a refinement started from, corrected by the separable fit's error
+/// on the checks' twin and kept within the bounds (report order); `None` where the report
 /// is not a refinement or the twin did not run.
-pub fn disagreement(report: &FitReport) -> Option<Vec<f64>> {
+fn corrected_separable(report: &FitReport) -> Option<[f64; NP]> {
     let start = report
         .refinement
         .as_ref()
@@ -38,7 +42,14 @@ pub fn disagreement(report: &FitReport) -> Option<Vec<f64>> {
         .zip(&twin.error)
         .map(|(v, e)| v - e)
         .collect();
-    let corrected = within_bounds(&corrected);
+    Some(within_bounds(&corrected))
+}
+
+/// Per parameter (report order), the refined value less the corrected separable estimate
+/// ([`corrected_separable`]); `None` where the report is not a refinement or the twin did
+/// not run.
+pub fn disagreement(report: &FitReport) -> Option<Vec<f64>> {
+    let corrected = corrected_separable(report)?;
     Some(
         report
             .parameters
@@ -47,6 +58,26 @@ pub fn disagreement(report: &FitReport) -> Option<Vec<f64>> {
             .map(|(p, c)| p.value - c)
             .collect(),
     )
+}
+
+/// The friction levels (`fc, fv ≥ 0`, `fs ≥ fc`) that the corrected separable estimate
+/// `values` has on their bounds, each with its bound in words.
+fn cornered(values: &[f64; NP]) -> Vec<(Parameter, String)> {
+    Parameter::ALL
+        .into_iter()
+        .filter(|p| friction_level(*p))
+        .filter_map(|p| {
+            let spec = p.spec();
+            let (lower, words) = match spec.bound {
+                Bound::AtLeast(other) => (
+                    values[other.index()],
+                    format!("{} ≥ {}", spec.name, other.spec().name),
+                ),
+                _ => (0.0, format!("{} ≥ 0", spec.name)),
+            };
+            (values[p.index()] <= lower).then_some((p, words))
+        })
+        .collect()
 }
 
 /// Widen each refined interval of `report` by its [`disagreement`] with the corrected
@@ -60,7 +91,60 @@ pub fn apply(report: &mut FitReport, t: &Thresholds) {
         return;
     };
     widen_and_flag(&mut report.parameters, &difference, t, &checks.excitation);
-    checks.separable_difference = Some(difference);
+    let corrected = corrected_separable(report);
+    let corner = corrected.as_ref().map_or(Vec::new(), cornered);
+    let excitation = report.checks.as_ref().map(|c| c.excitation);
+    if let (Some((level, words)), Some(e)) = (corner.first(), excitation) {
+        flag_the_corner(&mut report.parameters, *level, words, &e);
+    }
+    // m2 on its bound: m1 and m4 take up what the log would give it, as in the separable
+    // fit's own checks.
+    let m2_cornered = corrected.is_some_and(|v| v[Parameter::M2.index()] <= POSITIVE_FLOOR);
+    if let (true, Some(e)) = (m2_cornered, excitation) {
+        for p in report
+            .parameters
+            .iter_mut()
+            .filter(|p| matches!(p.parameter, Parameter::M1 | Parameter::M4))
+        {
+            let reason = format!(
+                "at a bound: the separable fit the refinement started from, corrected by its \
+                 error on the log's simulated twin, has m2 on m2 > 0, so {} took up what the \
+                 log would give m2 past that bound, and the refinement started there",
+                p.name
+            );
+            let experiment = suggested_experiment(p, FlagKind::AtBound, &e);
+            p.flag(reason, experiment);
+        }
+    }
+    if let Some(checks) = report.checks.as_mut() {
+        checks.separable_difference = Some(difference);
+    }
+}
+
+/// Where the corrected separable estimate has the friction level `level` on its bound
+/// (`words`), the friction law was fitted in a corner and the refinement started there: the
+/// rest of the law's shape is flagged, as the separable fit's own checks flag it.
+fn flag_the_corner(
+    parameters: &mut [ParameterEstimate],
+    level: Parameter,
+    words: &str,
+    e: &LogExcitation,
+) {
+    let name = level.spec().name;
+    for p in parameters
+        .iter_mut()
+        .filter(|p| friction_shape(p.parameter) && p.parameter != level)
+    {
+        let reason = format!(
+            "at a bound: the separable fit the refinement started from, corrected by its \
+             error on the log's simulated twin, is fitted against {words} ({name} sits on \
+             it), so {} belongs to a law the log would move past that bound, and the \
+             refinement started in that corner",
+            p.name
+        );
+        let experiment = suggested_experiment(p, FlagKind::AtBound, e);
+        p.flag(reason, experiment);
+    }
 }
 
 fn widen_and_flag(
@@ -87,7 +171,6 @@ fn widen_and_flag(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::Parameter;
 
     #[test]
     fn the_difference_widens_in_quadrature_and_flags_what_it_leaves_too_uncertain() {
@@ -115,5 +198,40 @@ mod tests {
             .starts_with("method error: the refinement and the separable fit"));
         assert_eq!(p[2].std_error, 0.1);
         assert!(p[2].determined);
+    }
+
+    #[test]
+    fn a_level_on_its_bound_in_the_corrected_separable_fit_flags_the_laws_shape() {
+        let mut v = [1.0; NP];
+        // fs = fc = 1: both Stribeck levels sit on fs ≥ fc.
+        let levels: Vec<Parameter> = cornered(&v).into_iter().map(|(p, _)| p).collect();
+        assert_eq!(levels, [Parameter::Fs1, Parameter::Fs2]);
+        v[Parameter::Fs1.index()] = 1.5;
+        v[Parameter::Fs2.index()] = 1.5;
+        assert!(cornered(&v).is_empty());
+        v[Parameter::Fv2.index()] = 0.0;
+        let corner = cornered(&v);
+        assert_eq!(corner.len(), 1);
+        assert_eq!(corner[0].0, Parameter::Fv2);
+        assert_eq!(corner[0].1, "fv2 ≥ 0");
+        let mut p: Vec<ParameterEstimate> = Parameter::ALL
+            .iter()
+            .map(|&p| ParameterEstimate::new(p, 1.0, 0.1, false))
+            .collect();
+        let e = LogExcitation {
+            velocity: [1.0, 1.0],
+            acceleration: [1.0, 1.0],
+            duration: 20.0,
+        };
+        flag_the_corner(&mut p, Parameter::Fv2, "fv2 ≥ 0", &e);
+        for q in &p {
+            let flagged = friction_shape(q.parameter) && q.parameter != Parameter::Fv2;
+            assert_eq!(!q.determined, flagged, "{}", q.name);
+        }
+        assert!(p[Parameter::Ws.index()]
+            .reason
+            .as_deref()
+            .unwrap()
+            .contains("fitted against fv2 ≥ 0 (fv2 sits on it)"));
     }
 }
