@@ -170,22 +170,16 @@ fn widen_and_flag(
 
 #[cfg(test)]
 mod tests {
+    use super::super::own::{unit_excitation, unit_parameters};
     use super::*;
 
     #[test]
     fn the_difference_widens_in_quadrature_and_flags_what_it_leaves_too_uncertain() {
-        let mut p: Vec<ParameterEstimate> = Parameter::ALL
-            .iter()
-            .map(|&p| ParameterEstimate::new(p, 1.0, 0.1, false))
-            .collect();
+        let mut p = unit_parameters();
         let mut difference = vec![0.0; p.len()];
         difference[0] = -0.3;
         difference[1] = 0.6;
-        let e = LogExcitation {
-            velocity: [1.0, 1.0],
-            acceleration: [1.0, 1.0],
-            duration: 20.0,
-        };
+        let e = unit_excitation();
         widen_and_flag(&mut p, &difference, &Thresholds::default(), &e);
         assert!((p[0].std_error - 0.1f64.hypot(0.3)).abs() < 1e-15);
         assert!(p[0].determined, "{:?}", p[0].reason);
@@ -214,15 +208,8 @@ mod tests {
         assert_eq!(corner.len(), 1);
         assert_eq!(corner[0].0, Parameter::Fv2);
         assert_eq!(corner[0].1, "fv2 ≥ 0");
-        let mut p: Vec<ParameterEstimate> = Parameter::ALL
-            .iter()
-            .map(|&p| ParameterEstimate::new(p, 1.0, 0.1, false))
-            .collect();
-        let e = LogExcitation {
-            velocity: [1.0, 1.0],
-            acceleration: [1.0, 1.0],
-            duration: 20.0,
-        };
+        let mut p = unit_parameters();
+        let e = unit_excitation();
         flag_the_corner(&mut p, Parameter::Fv2, "fv2 ≥ 0", &e);
         for q in &p {
             let flagged = friction_shape(q.parameter) && q.parameter != Parameter::Fv2;

@@ -149,17 +149,34 @@ pub(super) fn flag_if_too_uncertain(
     }
 }
 
+/// Every parameter at 1 with standard error 0.1, and a log that excites every joint: what
+/// the unit tests of the refined intervals' widenings start from.
+#[cfg(test)]
+pub(super) fn unit_parameters() -> Vec<ParameterEstimate> {
+    crate::params::Parameter::ALL
+        .iter()
+        .map(|&p| ParameterEstimate::new(p, 1.0, 0.1, false))
+        .collect()
+}
+
+/// See [`unit_parameters`].
+#[cfg(test)]
+pub(super) fn unit_excitation() -> LogExcitation {
+    LogExcitation {
+        velocity: [1.0, 1.0],
+        acceleration: [1.0, 1.0],
+        duration: 20.0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::{Parameter, NP};
+    use crate::params::NP;
 
     #[test]
     fn the_own_twins_error_widens_in_quadrature_and_flags_what_it_leaves_too_uncertain() {
-        let mut p: Vec<ParameterEstimate> = Parameter::ALL
-            .iter()
-            .map(|&p| ParameterEstimate::new(p, 1.0, 0.1, false))
-            .collect();
+        let mut p = unit_parameters();
         let mut error = vec![0.0; NP];
         error[0] = 0.3;
         error[1] = 0.6;
@@ -169,11 +186,7 @@ mod tests {
             status: "converged".into(),
             residual_ratio: Some(1.2),
         };
-        let e = LogExcitation {
-            velocity: [1.0, 1.0],
-            acceleration: [1.0, 1.0],
-            duration: 20.0,
-        };
+        let e = unit_excitation();
         widen_and_flag(&mut p, &own, &Thresholds::default(), &e);
         assert!((p[0].std_error - 0.1f64.hypot(0.3)).abs() < 1e-15);
         assert!(p[0].determined, "{:?}", p[0].reason);
@@ -189,10 +202,7 @@ mod tests {
         assert!(p[2].determined);
         // A log the refined loop does not reproduce: every interval widened by the ratio,
         // every parameter flagged.
-        let mut q: Vec<ParameterEstimate> = Parameter::ALL
-            .iter()
-            .map(|&p| ParameterEstimate::new(p, 1.0, 0.1, false))
-            .collect();
+        let mut q = unit_parameters();
         let far = OwnTwin {
             residual_ratio: residual_ratio(([2.0, 1.0], [3.0, 1.0]), ([1.0, 1.0], [1.0, 1.0])),
             ..own.clone()
