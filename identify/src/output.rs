@@ -223,11 +223,7 @@ fn checks_table(c: &Checks) -> Table {
         ),
     );
     t.insert("rms_tau".into(), floats(&c.rms));
-    t.insert("residual_mean_tau".into(), floats(&c.mean.map(|m| m.0)));
-    t.insert(
-        "residual_mean_std_error".into(),
-        floats(&c.mean.map(|m| if m.1.is_finite() { m.1 } else { 0.0 })),
-    );
+    insert_mean(&mut t, "", &c.mean);
     t.insert("noise_floor_tau".into(), floats(&c.noise_floor));
     if let Some(n) = c.noise.first() {
         t.insert("torque_sigma".into(), floats(&n.torque_sigma));
@@ -238,14 +234,7 @@ fn checks_table(c: &Checks) -> Table {
     match &c.twin {
         Some(Ok(twin)) => {
             t.insert("twin_rms_tau".into(), floats(&twin.rms));
-            t.insert(
-                "twin_residual_mean_tau".into(),
-                floats(&twin.mean.map(|m| m.0)),
-            );
-            t.insert(
-                "twin_residual_mean_std_error".into(),
-                floats(&twin.mean.map(|m| if m.1.is_finite() { m.1 } else { 0.0 })),
-            );
+            insert_mean(&mut t, "twin_", &twin.mean);
             t.insert("twin_drive".into(), drive_table(&twin.drive));
         }
         Some(Err(why)) => {
@@ -328,6 +317,19 @@ fn drive_table(d: &TwinDrive) -> Value {
         Value::Float(d.feedforward_cutoff),
     );
     Value::Table(t)
+}
+
+/// A residual mean per joint with its standard error, as `{prefix}residual_mean_tau` and
+/// `{prefix}residual_mean_std_error` (0 where the standard error is not finite).
+fn insert_mean(t: &mut Table, prefix: &str, mean: &[(f64, f64); 2]) {
+    t.insert(
+        format!("{prefix}residual_mean_tau"),
+        floats(&mean.map(|m| m.0)),
+    );
+    t.insert(
+        format!("{prefix}residual_mean_std_error"),
+        floats(&mean.map(|m| if m.1.is_finite() { m.1 } else { 0.0 })),
+    );
 }
 
 fn floats(v: &[f64]) -> Value {

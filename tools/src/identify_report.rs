@@ -539,26 +539,17 @@ fn notes(p: &ParameterEstimate) -> Vec<String> {
 /// The separable estimate a refinement started from, as a table; with the refined values'
 /// difference from it, corrected by its error on the twin, where the checks gave one.
 fn separable_table(e: &Estimate, difference: Option<&[f64]>) -> String {
-    match difference {
-        None => {
-            let mut table = Table::new(["parameter", "separable fit"]);
-            for (n, v) in PARAM_NAMES.iter().zip(e.values()) {
-                table.row([n.to_string(), format!("{v:.5}")]);
-            }
-            table.render()
-        }
-        Some(d) => {
-            let mut table = Table::new([
-                "parameter",
-                "separable fit",
-                "refined less the separable fit corrected by its error on the twin",
-            ]);
-            for ((n, v), d) in PARAM_NAMES.iter().zip(e.values()).zip(d) {
-                table.row([n.to_string(), format!("{v:.5}"), format!("{d:+.5}")]);
-            }
-            table.render()
-        }
+    let mut header = vec!["parameter", "separable fit"];
+    if difference.is_some() {
+        header.push("refined less the separable fit corrected by its error on the twin");
     }
+    let mut table = Table::new(header);
+    for (k, (n, v)) in PARAM_NAMES.iter().zip(e.values()).enumerate() {
+        let mut row = vec![n.to_string(), format!("{v:.5}")];
+        row.extend(difference.map(|d| d.get(k).map_or(String::new(), |x| format!("{x:+.5}"))));
+        table.row(row);
+    }
+    table.render()
 }
 
 #[cfg(test)]

@@ -45,21 +45,6 @@ fn corrected_separable(report: &FitReport) -> Option<[f64; NP]> {
     Some(within_bounds(&corrected))
 }
 
-/// Per parameter (report order), the refined value less the corrected separable estimate
-/// ([`corrected_separable`]); `None` where the report is not a refinement or the twin did
-/// not run.
-pub fn disagreement(report: &FitReport) -> Option<Vec<f64>> {
-    let corrected = corrected_separable(report)?;
-    Some(
-        report
-            .parameters
-            .iter()
-            .zip(corrected)
-            .map(|(p, c)| p.value - c)
-            .collect(),
-    )
-}
-
 /// The friction levels (`fc, fv ≥ 0`, `fs ≥ fc`) that the corrected separable estimate
 /// `values` has on their bounds, each with its bound in words.
 fn cornered(values: &[f64; NP]) -> Vec<(Parameter, String)> {
@@ -80,27 +65,32 @@ fn cornered(values: &[f64; NP]) -> Vec<(Parameter, String)> {
         .collect()
 }
 
-/// Widen each refined interval of `report` by its [`disagreement`] with the corrected
-/// separable estimate, in quadrature, flag the parameters it leaves too uncertain (not
-/// those already flagged for too little excitation), and record it in the checks.
+/// Widen each refined interval of `report` by the refined value less the corrected
+/// separable estimate (its error on the checks' twin taken off), in quadrature, flag the
+/// parameters it leaves too uncertain (not those already flagged for too little
+/// excitation), flag the law's shape (m1, m4) where that estimate has a friction level (m2)
+/// on its bound, and record the difference in the checks. Nothing where the report is not a refinement or
+/// the twin did not run.
 pub fn apply(report: &mut FitReport, t: &Thresholds) {
-    let Some(difference) = disagreement(report) else {
+    let (Some(corrected), Some(e)) = (
+        corrected_separable(report),
+        report.checks.as_ref().map(|c| c.excitation),
+    ) else {
         return;
     };
-    let Some(checks) = report.checks.as_mut() else {
-        return;
-    };
-    widen_and_flag(&mut report.parameters, &difference, t, &checks.excitation);
-    let corrected = corrected_separable(report);
-    let corner = corrected.as_ref().map_or(Vec::new(), cornered);
-    let excitation = report.checks.as_ref().map(|c| c.excitation);
-    if let (Some((level, words)), Some(e)) = (corner.first(), excitation) {
+    let difference: Vec<f64> = report
+        .parameters
+        .iter()
+        .zip(corrected)
+        .map(|(p, c)| p.value - c)
+        .collect();
+    widen_and_flag(&mut report.parameters, &difference, t, &e);
+    if let Some((level, words)) = cornered(&corrected).first() {
         flag_the_corner(&mut report.parameters, *level, words, &e);
     }
     // m2 on its bound: m1 and m4 take up what the log would give it, as in the separable
     // fit's own checks.
-    let m2_cornered = corrected.is_some_and(|v| v[Parameter::M2.index()] <= POSITIVE_FLOOR);
-    if let (true, Some(e)) = (m2_cornered, excitation) {
+    if corrected[Parameter::M2.index()] <= POSITIVE_FLOOR {
         for p in report
             .parameters
             .iter_mut()

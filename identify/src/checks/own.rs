@@ -59,9 +59,10 @@ pub fn residual_ratio(log: ([f64; 2], [f64; 2]), twin: ([f64; 2], [f64; 2])) -> 
 }
 
 /// Apply the own twin's outcome to `report`, whose checks have run: widen and flag its
-/// parameters ([`widen_and_flag`]), find model error where the log's output error is above
-/// the twin's by more than [`Thresholds::residual_ratio`], and record the twin (or why it
-/// could not run) in the checks.
+/// parameters (by its error in quadrature, or by the residual ratio), find model error
+/// where the log's output error is above the twin's by more than
+/// [`Thresholds::residual_ratio`], and record the twin (or why it could not run) in the
+/// checks.
 pub fn apply(report: &mut FitReport, own: Result<OwnTwin, String>, t: &Thresholds) {
     let Some(checks) = report.checks.as_mut() else {
         return;
