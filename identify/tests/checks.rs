@@ -686,35 +686,56 @@ fn a_refinement_that_parts_from_the_separable_fit_is_widened_by_the_difference()
     );
 }
 
-#[test]
-fn a_refinement_started_in_a_corner_of_the_friction_law_is_flagged_with_it() {
-    // pid-soft-gentle robot 6 of seed 5: the separable fit, corrected by its error on the
-    // twin, has a friction level on its bound; the refinement starts there, stays just off
-    // the bound and agrees with it on a law far from the truth (fv2 some 70 times it), so
-    // the disagreement does not widen its intervals enough. The law's shape is flagged.
+/// The refined law's shape `names` on pid-soft-gentle robot 6 of `seed` is flagged for
+/// the corner the refinement started in, and at least `misses` of their intervals miss the
+/// truth (so that without the flags they would be promises broken).
+fn assert_started_in_a_corner(seed: u64, names: &[&str], misses: usize) {
     let c = class("pid-soft-gentle");
-    let e = generate(&c, 6, 5).unwrap();
+    let e = generate(&c, 6, seed).unwrap();
     let report = report_of(&e.log, &refined_as_logged(&c));
     let truth = scara_identify::evaluation::true_values(&e.truth, &c.mismatch);
     let mut outside = 0;
-    for name in ["fv2", "ws", "d", "c"] {
+    for name in names {
         let p = report.parameter(name).unwrap();
         assert!(
             !p.determined && says(p, "the refinement started in that corner"),
-            "{name}: {:?}",
+            "seed {seed}, {name}: {:?}",
             p.reason
         );
         let k = scara_identify::PARAM_NAMES
             .iter()
-            .position(|n| *n == name)
+            .position(|n| n == name)
             .unwrap();
         let t = truth[k].unwrap();
         if !(p.ci95.0 <= t && t <= p.ci95.1) {
             outside += 1;
         }
     }
-    // Without the flags these intervals would be promises broken.
-    assert!(outside >= 3, "{outside} of 4 intervals miss the truth");
+    assert!(
+        outside >= misses,
+        "seed {seed}: {outside} of {} intervals miss the truth",
+        names.len()
+    );
+}
+
+#[test]
+fn a_refinement_started_in_a_corner_of_the_friction_law_is_flagged_with_it() {
+    // pid-soft-gentle robot 6 of seed 5: the separable fit, corrected by its error on the
+    // twin, has a friction level on its bound; the refinement starts there, stays just off
+    // the bound and agrees with it on a law far from the truth (fv2 some 70 times it), so
+    // the disagreement does not widen its intervals enough. The law's shape is flagged.
+    assert_started_in_a_corner(5, &["fv2", "ws", "d", "c"], 3);
+}
+
+#[test]
+fn the_corner_is_found_where_only_the_second_twin_puts_the_separable_fit_in_it() {
+    // pid-soft-gentle robot 6 of seed 7: the separable fit less its error on the first
+    // twin is off every bound, but the bias correction (the second twin, written nearer
+    // the truth) puts the Stribeck levels on fs ≥ fc, as the separable fit's own checks
+    // find. The refinement starts from the uncorrected fit and agrees with it on ωs, d
+    // and c many standard errors from the truth; only the corrected estimate shows the
+    // corner.
+    assert_started_in_a_corner(7, &["fs1", "ws", "d", "c"], 3);
 }
 
 #[test]

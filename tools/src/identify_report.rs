@@ -510,7 +510,10 @@ fn checks_markdown(report: &FitReport) -> String {
               above (written at the refined values) corrects it; the two methods err \
               differently, and the log does not say which is nearer the truth, so the refined \
               values' difference from the corrected separable fit (the table under \
-              \"How to read this\") is added to each refined interval in quadrature too.\n";
+              \"How to read this\") is added to each refined interval in quadrature too. \
+              Where that corrected fit, or the one a second twin written nearer the truth \
+              gives, has a friction level (or m2) on its bound, the refinement started in a \
+              corner and the law's shape (or m1, m4) is flagged.\n";
     }
     s
 }

@@ -1,18 +1,21 @@
 //! The refinement against the separable fit it started from: two estimates of the same
 //! parameters by methods with different errors. Where the refined interval is honest, the
-//! separable estimate, corrected by the separable fit's own error on the checks' twin
-//! (written at the refined values), lies within both methods' errors of the refined one;
-//! where the refinement's simulation departs from how the log was written (another
-//! plant's integration, another loop's timing), the refined interval is the refinement's
-//! own and too narrow, and the two estimates part. Which of them is nearer the truth the
-//! log does not say, so their difference is added to each refined interval in quadrature,
-//! as the twins' errors are; a parameter it leaves too uncertain for its value is flagged
-//! for method error.
+//! separable estimate, corrected by the separable fit's own error on the checks' twin,
+//! lies within both methods' errors of the refined one; where the refinement's simulation
+//! departs from how the log was written (another plant's integration, another loop's
+//! timing), the refined interval is the refinement's own and too narrow, and the two
+//! estimates part. Which of them is nearer the truth the log does not say, so their
+//! difference is added to each refined interval in quadrature, as the twins' errors are; a
+//! parameter it leaves too uncertain for its value is flagged for method error.
 //!
-//! The corrected separable estimate costs nothing more: the checks of a refined report
-//! already fit the twin written at the refined values with the separable fit, and its
-//! error there is the separable fit's error near the refined values (identify/BENCHMARKS.md,
-//! "The refinement against the separable fit").
+//! The difference is to the separable estimate less its error on the checks' twin
+//! (written at the refined values), which costs nothing more: the checks of a refined
+//! report fit that twin with the separable fit anyway. Where that corrected estimate, or
+//! the one the bias correction's second twin gives (written at it, nearer the truth, as in
+//! the separable fit's own checks; one more separable fit of a twin), has a friction level
+//! (or m2) on its bound, the refinement started in a corner of the law, and the law's shape
+//! (or m1, m4) is flagged (identify/BENCHMARKS.md, "The refinement against the separable
+//! fit", "A refinement started in a corner").
 
 use super::flags::{self, FlagKind, Thresholds};
 use super::own::flag_if_too_uncertain;
@@ -20,29 +23,39 @@ use super::{
     friction_level, friction_shape, percent, suggested_experiment, within_bounds, LogExcitation,
     POSITIVE_FLOOR,
 };
-use crate::params::{Bound, Parameter, NP};
+use crate::params::{Bound, Estimate, Parameter, NP};
 use crate::report::{FitReport, ParameterEstimate};
 
-/// The separable estimate a refinement started from, corrected by the separable fit's error
-/// on the checks' twin and kept within the bounds (report order); `None` where the report
-/// is not a refinement or the twin did not run.
-fn corrected_separable(report: &FitReport) -> Option<[f64; NP]> {
-    let start = report
+/// The separable estimate a refinement started from; `None` where the report is not a
+/// refinement.
+pub(crate) fn separable_start(report: &FitReport) -> Option<Estimate> {
+    report
         .refinement
         .as_ref()
         .map(|r| r.separable)
-        .or_else(|| report.shooting.as_ref().map(|s| s.separable))?;
-    let twin = match report.checks.as_ref()?.twin.as_ref()? {
-        Ok(t) => t,
-        Err(_) => return None,
+        .or_else(|| report.shooting.as_ref().map(|s| s.separable))
+}
+
+/// The separable estimate a refinement started from, corrected for the separable fit's
+/// error in the two ways its own checks measure it, each kept within the bounds (report
+/// order): less its error on the checks' twin (written at the refined values), and, where
+/// the bias correction ran, less the second twin's error (written at the first corrected
+/// estimate, nearer the truth). Where the fit's error depends on the parameters the two
+/// differ, and which is nearer the truth the log does not say. Empty where the report is
+/// not a refinement or the twin did not run.
+fn corrected_separable(report: &FitReport) -> Vec<[f64; NP]> {
+    let (Some(start), Some(Some(Ok(twin)))) = (
+        separable_start(report).map(|e| e.values()),
+        report.checks.as_ref().map(|c| c.twin.as_ref()),
+    ) else {
+        return Vec::new();
     };
-    let corrected: Vec<f64> = start
-        .values()
-        .iter()
-        .zip(&twin.error)
-        .map(|(v, e)| v - e)
-        .collect();
-    Some(within_bounds(&corrected))
+    let first: Vec<f64> = start.iter().zip(&twin.error).map(|(v, e)| v - e).collect();
+    let mut out = vec![within_bounds(&first)];
+    if let Some(Ok(c)) = &twin.correction {
+        out.push(c.corrected(&start));
+    }
+    out
 }
 
 /// The friction levels (`fc, fv ≥ 0`, `fs ≥ fc`) that the corrected separable estimate
@@ -68,12 +81,13 @@ fn cornered(values: &[f64; NP]) -> Vec<(Parameter, String)> {
 /// Widen each refined interval of `report` by the refined value less the corrected
 /// separable estimate (its error on the checks' twin taken off), in quadrature, flag the
 /// parameters it leaves too uncertain (not those already flagged for too little
-/// excitation), flag the law's shape (m1, m4) where that estimate has a friction level (m2)
-/// on its bound, and record the difference in the checks. Nothing where the report is not a refinement or
-/// the twin did not run.
+/// excitation), flag the law's shape (m1, m4) where either corrected estimate has a
+/// friction level (m2) on its bound, and record the difference in the checks. Nothing
+/// where the report is not a refinement or the twin did not run.
 pub fn apply(report: &mut FitReport, t: &Thresholds) {
-    let (Some(corrected), Some(e)) = (
-        corrected_separable(report),
+    let corrected = corrected_separable(report);
+    let (Some(first), Some(e)) = (
+        corrected.first(),
         report.checks.as_ref().map(|c| c.excitation),
     ) else {
         return;
@@ -81,24 +95,30 @@ pub fn apply(report: &mut FitReport, t: &Thresholds) {
     let difference: Vec<f64> = report
         .parameters
         .iter()
-        .zip(corrected)
+        .zip(first)
         .map(|(p, c)| p.value - c)
         .collect();
     widen_and_flag(&mut report.parameters, &difference, t, &e);
-    if let Some((level, words)) = cornered(&corrected).first() {
-        flag_the_corner(&mut report.parameters, *level, words, &e);
+    if let Some((level, words)) = corrected
+        .iter()
+        .find_map(|c| cornered(c).into_iter().next())
+    {
+        flag_the_corner(&mut report.parameters, level, &words, &e);
     }
     // m2 on its bound: m1 and m4 take up what the log would give it, as in the separable
     // fit's own checks.
-    if corrected[Parameter::M2.index()] <= POSITIVE_FLOOR {
+    if corrected
+        .iter()
+        .any(|c| c[Parameter::M2.index()] <= POSITIVE_FLOOR)
+    {
         for p in report
             .parameters
             .iter_mut()
             .filter(|p| matches!(p.parameter, Parameter::M1 | Parameter::M4))
         {
             let reason = format!(
-                "at a bound: the separable fit the refinement started from, corrected by its \
-                 error on the log's simulated twin, has m2 on m2 > 0, so {} took up what the \
+                "at a bound: the separable fit the refinement started from, corrected for its \
+                 error on the log's simulated twins, has m2 on m2 > 0, so {} took up what the \
                  log would give m2 past that bound, and the refinement started there",
                 p.name
             );
@@ -126,8 +146,8 @@ fn flag_the_corner(
         .filter(|p| friction_shape(p.parameter) && p.parameter != level)
     {
         let reason = format!(
-            "at a bound: the separable fit the refinement started from, corrected by its \
-             error on the log's simulated twin, is fitted against {words} ({name} sits on \
+            "at a bound: the separable fit the refinement started from, corrected for its \
+             error on the log's simulated twins, is fitted against {words} ({name} sits on \
              it), so {} belongs to a law the log would move past that bound, and the \
              refinement started in that corner",
             p.name

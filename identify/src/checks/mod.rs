@@ -167,7 +167,9 @@ pub struct TwinCheck {
     /// (N·m): the method's own, which a log's mean must exceed to show an offset.
     pub mean: [(f64, f64); 2],
     /// The second twin of the bias correction, if it ran: what it showed, or why it
-    /// could not run.
+    /// could not run. For a refinement's checks it is written at the separable estimate the
+    /// refinement started from less this twin's error, and corrects that estimate
+    /// ([`disagreement`]), not the report's values.
     pub correction: Option<Result<BiasCorrection, String>>,
     /// The third twin, if it ran ([`CheckSettings::drive_spread`]): what it showed, or why
     /// it could not run.
@@ -595,9 +597,18 @@ pub fn check(
         // The twin's residual figures, and its logs and data dropped before the next twins.
         let twin_residual = residual_figures(&twins, &fit, "twin")?;
         drop(twins);
-        let correction = (settings.correct_bias && same_method).then(|| {
+        // The values the correction is for: the fit's own, or for a refinement the
+        // separable estimate it started from (the twin, written at the refined values, is
+        // then fitted by the separable fit), whose corrected value the refinement is
+        // compared with ([`disagreement`]).
+        let base: Option<Vec<f64>> = if same_method {
+            Some(values.clone())
+        } else {
+            disagreement::separable_start(report).map(|e| e.values().to_vec())
+        };
+        let correction = base.filter(|_| settings.correct_bias).map(|base| {
             let start = within_bounds(
-                &values
+                &base
                     .iter()
                     .zip(&raw)
                     .map(|(v, b)| v - b)
