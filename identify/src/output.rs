@@ -262,9 +262,11 @@ fn checks_table(c: &Checks) -> Table {
         None => {}
     }
     if let Some(Ok(twin)) = &c.twin {
-        match &twin.correction {
+        // Of the report's own values only: a refinement's checks correct the separable
+        // estimate it started from, not its values.
+        match twin.correction.as_ref().filter(|_| c.widened_by_twin) {
             Some(Ok(_)) => {
-                t.insert("bias_corrected".into(), Value::Boolean(c.widened_by_twin));
+                t.insert("bias_corrected".into(), Value::Boolean(true));
             }
             Some(Err(why)) => {
                 t.insert("bias_correction".into(), Value::String(why.clone()));

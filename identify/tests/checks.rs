@@ -684,6 +684,10 @@ fn a_refinement_that_parts_from_the_separable_fit_is_widened_by_the_difference()
         checks["separable_difference"].as_array().map(Vec::len),
         Some(difference.len())
     );
+    // The refined values are not the bias-corrected ones: the second twin corrects the
+    // separable start only, and the file does not say otherwise.
+    assert!(matches!(found.twin, Some(Ok(ref t)) if matches!(t.correction, Some(Ok(_)))));
+    assert!(!checks.contains_key("bias_corrected"));
 }
 
 /// The refined law's shape `names` on pid-soft-gentle robot 6 of `seed` is flagged for
