@@ -76,8 +76,10 @@ pub struct CheckSettings {
     /// Fit the logs' halves separately (two more fits of half the length).
     pub halves: bool,
     /// Correct the estimate for the method's own error, measured on a second twin
-    /// written at the estimate less the first twin's error (one more simulation and fit;
-    /// only where the twin is fitted by the report's own method).
+    /// written at the estimate less the first twin's error (one more simulation and fit).
+    /// Where the twin is fitted by another method than the report's (a refinement's
+    /// checks), the correction is of the separable estimate the refinement started from,
+    /// which [`disagreement`] looks at for a corner; the report's values are not corrected.
     pub correct_bias: bool,
     /// The rules' thresholds.
     pub thresholds: Thresholds,
