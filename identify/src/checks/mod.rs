@@ -53,6 +53,7 @@ pub mod noise;
 pub mod own;
 pub mod twin;
 
+use rayon::prelude::*;
 use scara_models::{GaussianForm, InertiaConstants, RobotParams};
 
 use crate::dataset::{Dataset, RegimeShares};
@@ -542,8 +543,9 @@ pub fn check(
                     drive: &TwinDrive,
                     seed: u64|
      -> Result<Vec<ExperimentLog>, IdentifyError> {
+        // Each log (or segment) on its own seed: simulated in parallel, the same twins.
         sources
-            .iter()
+            .par_iter()
             .enumerate()
             .map(|(k, log)| {
                 // A segment's noise is its log's.
