@@ -341,6 +341,8 @@ impl ExperimentLog {
             lines.push(line);
         }
 
+        // Pushed one by one, each column holds up to twice the room it needs.
+        data.iter_mut().for_each(Vec::shrink_to_fit);
         let time = std::mem::take(&mut data[0]);
         let n = time.len();
         if n < options.min_samples {

@@ -490,8 +490,12 @@ impl Dataset {
                     ))
                     .then(|| (row, limit / x))
                 })
-                .collect()
+                .collect::<Vec<_>>()
         });
+        // Collected without knowing their number, the lists hold up to twice the room they
+        // need; on a long log that is megabytes for the rest of the fit.
+        let mut weights = weights;
+        weights.iter_mut().for_each(Vec::shrink_to_fit);
         self.weights = Some(weights);
         self.refresh_gram();
     }
