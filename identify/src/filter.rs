@@ -298,7 +298,9 @@ impl LowPass {
             forward.step(&mut v);
             next += 1;
         }
-        let block = if end - start <= SINGLE_BLOCK {
+        // A chunk (warmed up, so not `filtfilt`'s arithmetic anyway) in blocks too: its
+        // forward values then take a block's room, not the chunk's, on each thread.
+        let block = if end - start <= SINGLE_BLOCK && !warm_forward {
             end - start
         } else {
             BLOCK
