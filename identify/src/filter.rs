@@ -505,7 +505,17 @@ mod tests {
             })
             .collect();
         let whole = f.filtfilt(&x);
-        for range in [0..1000, 5..70_000, 120_000..190_000, 250_000..n, n - 10..n] {
+        // Ranges of one block, of several within a sweep's chunk (40 000 outputs), and
+        // longer than a chunk.
+        let ranges = [
+            0..1000,
+            5..70_000,
+            120_000..190_000,
+            200_000..240_000,
+            250_000..n,
+            n - 10..n,
+        ];
+        for range in ranges {
             let mut got = Vec::new();
             // Reads in order, away from the ends (the padding's reflections read up to
             // `padding` samples from each end), start a warm-up before the range.
