@@ -227,7 +227,7 @@ impl LowPass {
         input: impl FnMut(usize) -> [f64; L],
         visit: impl FnMut(usize, &[f64; L]),
     ) {
-        self.filtfilt_range(n, range, false, input, visit);
+        self.filtfilt_range(n, range, false, false, input, visit);
     }
 
     /// [`LowPass::filtfilt_blocks`] of a range that may lie anywhere in the signal: the
@@ -236,24 +236,29 @@ impl LowPass {
     /// that of the range, not of everything before it. The outputs equal `filtfilt`'s to
     /// rounding, as the backward pass's blocks do. `input` is called as for
     /// `filtfilt_blocks`, except that the samples in order start a warm-up before the
-    /// range (the padding's reflections only where the warm-up reaches into them).
+    /// range (the padding's reflections only where the warm-up reaches into them). With
+    /// `in_blocks`, the backward pass runs in blocks however short the range, so that the
+    /// forward values held take a block's room, not the range's (3 MB, not 11 MB, for a
+    /// range of 65 536 outputs of 20 lanes); the outputs move by rounding only.
     pub(crate) fn filtfilt_chunk<const L: usize>(
         &self,
         n: usize,
         range: std::ops::Range<usize>,
+        in_blocks: bool,
         input: impl FnMut(usize) -> [f64; L],
         visit: impl FnMut(usize, &[f64; L]),
     ) {
-        self.filtfilt_range(n, range, true, input, visit);
+        self.filtfilt_range(n, range, true, in_blocks, input, visit);
     }
 
     /// [`LowPass::filtfilt_blocks`] (`warm_forward` false: the forward pass from the
-    /// padded signal's start) or [`LowPass::filtfilt_chunk`] (true).
+    /// padded signal's start) or [`LowPass::filtfilt_chunk`] (true); `in_blocks` as there.
     fn filtfilt_range<const L: usize>(
         &self,
         n: usize,
         range: std::ops::Range<usize>,
         warm_forward: bool,
+        in_blocks: bool,
         mut input: impl FnMut(usize) -> [f64; L],
         mut visit: impl FnMut(usize, &[f64; L]),
     ) {
@@ -298,9 +303,7 @@ impl LowPass {
             forward.step(&mut v);
             next += 1;
         }
-        // A chunk (warmed up, so not `filtfilt`'s arithmetic anyway) in blocks too: its
-        // forward values then take a block's room, not the chunk's, on each thread.
-        let block = if end - start <= SINGLE_BLOCK && !warm_forward {
+        let block = if end - start <= SINGLE_BLOCK && !in_blocks {
             end - start
         } else {
             BLOCK
@@ -505,8 +508,8 @@ mod tests {
             })
             .collect();
         let whole = f.filtfilt(&x);
-        // Ranges of one block, of several within a sweep's chunk (40 000 outputs), and
-        // longer than a chunk.
+        // Ranges of one block, of one or several within a sweep's chunk (40 000 outputs),
+        // and longer than a chunk; the backward pass of the short ones whole or in blocks.
         let ranges = [
             0..1000,
             5..70_000,
@@ -515,7 +518,10 @@ mod tests {
             250_000..n,
             n - 10..n,
         ];
-        for range in ranges {
+        for (range, in_blocks) in ranges
+            .into_iter()
+            .flat_map(|r| [(r.clone(), false), (r, true)])
+        {
             let mut got = Vec::new();
             // Reads in order, away from the ends (the padding's reflections read up to
             // `padding` samples from each end), start a warm-up before the range.
@@ -524,6 +530,7 @@ mod tests {
             f.filtfilt_chunk(
                 n,
                 range.clone(),
+                in_blocks,
                 |k| {
                     if middle.contains(&k) {
                         if let Some(prev) = last_middle {

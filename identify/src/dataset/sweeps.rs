@@ -134,6 +134,10 @@ impl Dataset {
         init: impl Fn() -> A + Sync,
         visit: impl Fn(&mut A, usize, &[Fixed; 2], [f64; 2], &[f64; L]) + Sync,
     ) -> Vec<A> {
+        // Long data (many chunks, on every thread) filter each chunk's backward pass in
+        // blocks, to hold a block's forward values per thread; short data (one chunk) as
+        // one block, `filtfilt`'s own arithmetic.
+        let blocks = self.chunked();
         self.chunks()
             .into_par_iter()
             .map(|(l, offset, range)| {
@@ -148,6 +152,7 @@ impl Dataset {
                 log.torque_filter.filtfilt_chunk(
                     log.len,
                     range,
+                    blocks,
                     |k| lanes(&reader.at(&log.motion, k)),
                     |k, f| {
                         let row = offset + k - log.lo;
