@@ -495,9 +495,14 @@ pub fn identify(
             offset: false,
             ..settings.clone()
         };
-        let method = |logs: &[ExperimentLog]| -> Result<FitReport, IdentifyError> {
+        let method = |logs: &[ExperimentLog],
+                      start: Option<&NonlinearParams>|
+         -> Result<FitReport, IdentifyError> {
             let mut d = Dataset::prepare(logs, robot, &inner)?;
-            Ok(fit(&mut d, &inner))
+            Ok(match start {
+                Some(s) => fit_from(&mut d, &inner, &|_, _| {}, s),
+                None => fit(&mut d, &inner),
+            })
         };
         let found = checks::check(
             &report,

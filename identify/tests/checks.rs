@@ -767,3 +767,34 @@ fn a_refined_fit_that_does_not_reproduce_its_log_is_found_out() {
         .iter()
         .all(|p| !p.determined && says(p, "does not reproduce it")));
 }
+
+#[test]
+fn a_half_is_fitted_from_the_estimate_and_agrees_with_the_other_on_a_law_it_fits() {
+    // nrc-p2p-coarse robot 5: searched from its own starts, the second half of this
+    // point-to-point log found a collapsed law (ωs 7e-5 rad/s, fs1 7.8 N·m against 0.48),
+    // and the halves "disagreed" on fs1, fs2 and ωs by 7 to 11 standard errors: a finding
+    // of model error on a log of the model. Fitted from the log's estimate, both halves
+    // stay on the law the fit found, and agree.
+    let report = fit("nrc-p2p-coarse", 5, &FitSettings::default());
+    let checks = report.checks.as_ref().unwrap();
+    let Some(Ok(halves)) = &checks.halves else {
+        panic!("no halves: {:?}", checks.halves)
+    };
+    for name in ["fs1", "fs2", "ws"] {
+        let k = scara_identify::PARAM_NAMES
+            .iter()
+            .position(|n| *n == name)
+            .unwrap();
+        assert!(halves.z[k].abs() < 3.0, "{name}: z = {}", halves.z[k]);
+        let (first, second) = (halves.first[k].0, halves.second[k].0);
+        assert!(
+            second < 2.0 * first && first < 2.0 * second,
+            "{name}: {first} against {second}"
+        );
+    }
+    assert!(
+        !checks.findings.iter().any(|f| f.kind == CheckKind::Halves),
+        "{:?}",
+        checks.findings
+    );
+}

@@ -62,6 +62,7 @@ use crate::filter::{derivative, LowPass};
 use crate::fit::FitSettings;
 use crate::log::ExperimentLog;
 use crate::params::{linear_constraints, linear_slot, Bound, Estimate, Parameter, Slot, NP};
+use crate::regressor::NonlinearParams;
 use crate::report::{FitReport, ParameterEstimate};
 
 pub use flags::{FlagKind, Thresholds};
@@ -436,8 +437,10 @@ impl Checks {
 /// is independent).
 const CORRECTION_SEED: u64 = 0x5EED_0000;
 
-/// A method that fits logs: what the checks fit the twin and the halves with.
-pub type Method<'a> = &'a dyn Fn(&[ExperimentLog]) -> Result<FitReport, IdentifyError>;
+/// A method that fits logs: what the checks fit the twin and the halves with; from its own
+/// starts, or from one start where one is given (the halves start at the estimate checked).
+pub type Method<'a> =
+    &'a dyn Fn(&[ExperimentLog], Option<&NonlinearParams>) -> Result<FitReport, IdentifyError>;
 
 /// How the checks fit again: the method, and whether it is the method that produced the
 /// report checked, so that its errors on the twin are the report's own and may widen its
@@ -587,7 +590,8 @@ pub fn check(
      -> Result<(Vec<ExperimentLog>, FitReport, Vec<f64>), String> {
         let twins = twins_of(at, drive, seed)
             .map_err(|e| format!("the {which} could not be simulated: {e}"))?;
-        let fit = method(&twins).map_err(|e| format!("the {which} could not be fitted: {e}"))?;
+        let fit =
+            method(&twins, None).map_err(|e| format!("the {which} could not be fitted: {e}"))?;
         let error = fit
             .parameters
             .iter()
@@ -685,7 +689,11 @@ pub fn check(
         let mut fit = |first: bool| -> Result<Vec<(f64, f64)>, String> {
             let (half, parts) = long::halves(logs, settings.long_log.as_ref(), first);
             segments = parts;
-            let r = method(&half).map_err(|e| format!("a half could not be fitted: {e}"))?;
+            // From the estimate checked: the halves are to tell whether the log's two parts
+            // agree about the law the fit found, not whether a multi-start search of half
+            // the data finds another (a collapsed law on a half of a point-to-point log).
+            let r = method(&half, Some(&report.estimate.nonlinear))
+                .map_err(|e| format!("a half could not be fitted: {e}"))?;
             Ok(r.parameters
                 .iter()
                 .map(|p| (p.value, p.std_error))
