@@ -17,7 +17,8 @@
 //!    and its shares of the residual at rest and near reversals are the reference for
 //!    the log's.
 //! 2. **The halves** of the log (the first and the second half of every log), fitted
-//!    separately: a z-score per parameter ([`flags::halves_z`]).
+//!    separately, each from the estimate checked: a z-score per parameter
+//!    ([`flags::halves_z`]).
 //! 3. **The residual** of the log against the twin's, per joint, and its concentration at
 //!    rest and near reversals against the twin's ([`crate::dataset::RegimeShares`]), where
 //!    both have at least [`flags::CONCENTRATION_EVENTS`] dwells or reversals. Where the

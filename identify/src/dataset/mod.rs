@@ -476,7 +476,7 @@ impl Dataset {
             };
             drop(abs);
             let mut rest = self.rest[i].iter().peekable();
-            all()
+            let mut list: Vec<(u32, f64)> = all()
                 .filter_map(|(row, x)| {
                     let at_rest = rest.next_if(|&&r| r as usize == row).is_some();
                     let row = u32::try_from(row).expect("fewer than 2^32 samples");
@@ -490,12 +490,13 @@ impl Dataset {
                     ))
                     .then(|| (row, limit / x))
                 })
-                .collect::<Vec<_>>()
+                .collect();
+            // Collected without knowing its length, the list holds up to twice the room it
+            // needs; on a long log that is megabytes for the rest of the fit, given back
+            // before the next joint's residuals.
+            list.shrink_to_fit();
+            list
         });
-        // Collected without knowing their number, the lists hold up to twice the room they
-        // need; on a long log that is megabytes for the rest of the fit.
-        let mut weights = weights;
-        weights.iter_mut().for_each(Vec::shrink_to_fit);
         self.weights = Some(weights);
         self.refresh_gram();
     }
