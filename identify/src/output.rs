@@ -223,6 +223,13 @@ fn checks_table(c: &Checks) -> Table {
         ),
     );
     t.insert("rms_tau".into(), floats(&c.rms));
+    if c.residual_of_separable {
+        // `rms_tau` and the residual's mean are the separable start's (`Checks::rms`).
+        t.insert(
+            "residual_of".into(),
+            Value::String("separable start".into()),
+        );
+    }
     insert_mean(&mut t, "", &c.mean);
     t.insert("noise_floor_tau".into(), floats(&c.noise_floor));
     if let Some(n) = c.noise.first() {

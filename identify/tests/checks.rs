@@ -746,8 +746,10 @@ fn the_corner_is_found_where_only_the_second_twin_puts_the_separable_fit_in_it()
 fn a_refined_fit_that_does_not_reproduce_its_log_is_found_out() {
     // baseline-synth robot 5: the closed-loop refinement stops at fs2 27 standard errors off
     // the truth, leaving about four times its own twin's torque error on joint 2. The
-    // refinement's residual check finds it: a finding, every interval widened by the ratio,
-    // every parameter flagged for model error.
+    // refinement's residual check finds it: every interval widened by the ratio, every
+    // parameter flagged. The separable fit's checks find no model error on this log of the
+    // model, so it is said as a note on the refinement's loop, and the flags are for method
+    // error.
     let c = class("baseline-synth");
     let e = generate(&c, 5, 1).unwrap();
     let settings = refined_as_logged(&c);
@@ -758,14 +760,14 @@ fn a_refined_fit_that_does_not_reproduce_its_log_is_found_out() {
     };
     let ratio = own.residual_ratio.unwrap();
     assert!(ratio > 2.0, "ratio {ratio}");
-    assert!(found
-        .findings
-        .iter()
-        .any(|f| f.kind == CheckKind::Residual && f.message.contains("own twin's output error")));
+    assert!(found.notes.iter().any(|f| f.kind == CheckKind::Residual
+        && f.message.contains("own twin's output error")
+        && f.message.contains("may not be the one that wrote it")));
+    assert!(!found.model_error(), "{:?}", found.findings);
     assert!(report
         .parameters
         .iter()
-        .all(|p| !p.determined && says(p, "does not reproduce it")));
+        .all(|p| !p.determined && says(p, "does not reproduce it") && says(p, "method error")));
 }
 
 #[test]
@@ -797,4 +799,43 @@ fn a_half_is_fitted_from_the_estimate_and_agrees_with_the_other_on_a_law_it_fits
         "{:?}",
         checks.findings
     );
+}
+
+#[test]
+fn a_refinements_residual_is_checked_as_the_separable_fits_it_started_from() {
+    // pid-fast robot 0 (seed 1): the closed-loop refinement's values leave more of the
+    // filtered-torque residual than the separable fit, which minimises it, leaves on the
+    // twin; compared with that floor they read as model error on a log of the model. The
+    // residual checks take the separable start's residual instead, as the separable fit on
+    // the same log would: no finding, and the same figures.
+    let c = class("pid-fast");
+    let e = generate(&c, 0, 1).unwrap();
+    let refined = report_of(&e.log, &refined_as_logged(&c));
+    let separable = report_of(
+        &e.log,
+        &FitSettings {
+            refine: None,
+            ..refined_as_logged(&c)
+        },
+    );
+    let found = refined.checks.as_ref().unwrap();
+    let alone = separable.checks.as_ref().unwrap();
+    assert!(found.residual_of_separable && !alone.residual_of_separable);
+    assert_eq!(found.rms, separable.rms);
+    assert_eq!(found.rms, alone.rms);
+    assert_eq!(found.mean, alone.mean);
+    let Some(Ok(twin)) = &found.twin else {
+        panic!("no twin")
+    };
+    // The refined values' own residual is well above the twin's floor ...
+    let threshold = CheckSettings::default().thresholds.residual_ratio;
+    assert!(
+        (0..2).any(|i| refined.rms[i] > threshold * twin.rms[i]),
+        "refined {:?} against the twin's {:?}",
+        refined.rms,
+        twin.rms
+    );
+    // ... and is not taken for model error, which neither fit finds here.
+    assert!(!alone.model_error(), "{:?}", alone.findings);
+    assert!(!found.model_error(), "{:?}", found.findings);
 }

@@ -347,12 +347,8 @@ fn checks_markdown(report: &FitReport) -> String {
         s += "\nNo model error found.\n";
     }
     if !c.notes.is_empty() {
-        let _ = writeln!(
-            s,
-            "\nNot taken for model error (a twin driven by {} shows as much; the loop that \
-             wrote the log is not known to the fit):\n",
-            c.third_loop_words().unwrap_or("another loop")
-        );
+        // Each note says why it is not taken for model error.
+        s += "\nNot taken for model error:\n\n";
         for f in &c.notes {
             let _ = writeln!(s, "- {}: {}", f.kind.name(), f.message);
         }
@@ -368,8 +364,14 @@ fn checks_markdown(report: &FitReport) -> String {
     s += "\n| check | joint 1 | joint 2 |\n|---|---|---|\n";
     let _ = writeln!(
         s,
-        "| residual RMS (N·m) | {:.5} | {:.5} |",
-        c.rms[0], c.rms[1]
+        "| residual RMS{} (N·m) | {:.5} | {:.5} |",
+        if c.residual_of_separable {
+            " of the separable start"
+        } else {
+            ""
+        },
+        c.rms[0],
+        c.rms[1]
     );
     if let Some(Ok(t)) = &c.twin {
         let _ = writeln!(

@@ -28,7 +28,9 @@
 //!    are widened and the friction law's shape flagged all the same). And the residual's
 //!    mean per joint against its standard error ([`Dataset::residual_mean`]), beyond both
 //!    zero and the twin's mean (the method's own): a constant torque offset, which
-//!    `--offset` fits.
+//!    `--offset` fits. For a refinement these are the figures of the separable fit it
+//!    started from, since the twin is fitted by the separable fit and a refinement does not
+//!    minimise this residual ([`Checks::residual_of_separable`]).
 //! 4. **The flag rules** ([`flags`]) on each parameter: at a bound, too little excitation,
 //!    a correlation near ±1, the method's error on the twin, disagreeing halves; and, on a
 //!    log whose residual is above the twin's (3), the parameters of the friction law's
@@ -366,13 +368,23 @@ pub struct Checks {
     /// Residual RMS per joint that the logs' noise alone leaves after the preprocessing
     /// ([`noise::noise_floor`], the largest over the logs) (N·m).
     pub noise_floor: [f64; 2],
-    /// The fit's filtered-torque residual RMS per joint on the logs (N·m).
+    /// The fit's filtered-torque residual RMS per joint on the logs (N·m); for a
+    /// refinement, the separable fit's it started from ([`Checks::residual_of_separable`]).
     pub rms: [f64; 2],
     /// The fit's residual mean per joint and its standard error from block means
     /// ([`Dataset::residual_mean`]) (N·m): a torque offset the model lacks shows here.
+    /// For a refinement, the separable fit's, as [`Checks::rms`].
     pub mean: [(f64, f64); 2],
-    /// Where the fit's residual lies.
+    /// Where the fit's residual lies (for a refinement, the separable fit's).
     pub regimes: [RegimeShares; 2],
+    /// Whether the residual figures (`rms`, `mean`, `regimes`) are those of the separable
+    /// fit a refinement started from, not the refined values'. The twin is fitted by the
+    /// separable fit, which minimises the filtered-torque residual; a refinement does not,
+    /// and its values leave more of that residual on any log, of the model or not. The
+    /// residual checks compare like with like: the separable fit on the log with the
+    /// separable fit on its twin. The refinement's own residual is checked against its own
+    /// twin's ([`own::OwnTwin::residual_ratio`]).
+    pub residual_of_separable: bool,
     /// How much the logs excite the arm.
     pub excitation: LogExcitation,
     /// The twin, if it ran: what it showed, or why it could not run.
@@ -529,9 +541,15 @@ pub fn check(
             noise_floor = [0, 1].map(|i| noise_floor[i].max(f[i]));
         }
     }
-    let rms = data.residual_rms(&report.estimate);
-    let regimes = data.regime_shares(&report.estimate);
-    let mean = data.residual_mean(&report.estimate, fit_settings.covariance_block);
+    // The log's residual where the twin's is taken: at the separable fit's values (for a
+    // refinement, the separable estimate it started from; [`Checks::residual_of_separable`]).
+    let separable = (!same_method)
+        .then(|| disagreement::separable_start(report))
+        .flatten();
+    let at = separable.as_ref().unwrap_or(&report.estimate);
+    let rms = data.residual_rms(at);
+    let regimes = data.regime_shares(at);
+    let mean = data.residual_mean(at, fit_settings.covariance_block);
 
     let values: Vec<f64> = report.parameters.iter().map(|p| p.value).collect();
     // On a long log, the twins are of evenly spaced segments of it.
@@ -641,9 +659,12 @@ pub fn check(
             })
         });
         // The third twin has the first one's noise (the same seed), so that the difference
-        // of their errors is the drive's, not the noise's.
-        let drive_spread = settings.drive_spread.filter(|_| same_method).map(
-            |drive| -> Result<DriveSpread, String> {
+        // of their errors is the drive's, not the noise's. For a refinement it is fitted by
+        // the separable fit as the first is: it widens no refined interval, but its residual
+        // is the floor the log's separable residual is compared with beside the first's.
+        let drive_spread = settings
+            .drive_spread
+            .map(|drive| -> Result<DriveSpread, String> {
                 let (twins, fit, error) =
                     fit_twin(&fitted, &values, &drive, settings.seed, "third twin")?;
                 let Residual { rms, regimes, .. } = residual_figures(&twins, &fit, "third twin")?;
@@ -653,8 +674,7 @@ pub fn check(
                     rms,
                     regimes,
                 })
-            },
-        );
+            });
         Ok(TwinCheck {
             drive: settings.drive,
             // On segments, the twin's error less what the segments' own noise explains.
@@ -721,6 +741,7 @@ pub fn check(
         rms,
         mean,
         regimes,
+        residual_of_separable: separable.is_some(),
         excitation: excitation(logs, fit_settings.position_cutoff),
         twin,
         halves,
@@ -741,9 +762,15 @@ pub fn check(
         for i in 0..2 {
             if ratio[i] > t.residual_ratio {
                 let seen = format!(
-                    "joint {}: residual {:.4} N·m is {:.1} times what the fit leaves on the \
-                     log's simulated twin ({:.4} N·m; the log's noise alone leaves {:.4} N·m)",
+                    "joint {}: {}residual {:.4} N·m is {:.1} times what the fit leaves on \
+                     the log's simulated twin ({:.4} N·m; the log's noise alone leaves {:.4} \
+                     N·m)",
                     i + 1,
+                    if checks.residual_of_separable {
+                        "the separable fit's "
+                    } else {
+                        ""
+                    },
                     checks.rms[i],
                     ratio[i],
                     tw.rms[i],

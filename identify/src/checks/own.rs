@@ -59,25 +59,47 @@ pub fn residual_ratio(log: ([f64; 2], [f64; 2]), twin: ([f64; 2], [f64; 2])) -> 
 }
 
 /// Apply the own twin's outcome to `report`, whose checks have run: widen and flag its
-/// parameters (by its error in quadrature, or by the residual ratio), find model error
-/// where the log's output error is above the twin's by more than
-/// [`Thresholds::residual_ratio`], and record the twin (or why it could not run) in the
-/// checks.
+/// parameters (by its error in quadrature, or by the residual ratio), and where the log's
+/// output error is above the twin's by more than [`Thresholds::residual_ratio`] say so:
+/// as model error where the separable fit's checks found model error too, otherwise as a
+/// note (the plant's model fits the log; the loop the refinement simulates may not be the
+/// one that wrote it). Record the twin (or why it could not run) in the checks.
 pub fn apply(report: &mut FitReport, own: Result<OwnTwin, String>, t: &Thresholds) {
     let Some(checks) = report.checks.as_mut() else {
         return;
     };
     if let Ok(o) = &own {
-        widen_and_flag(&mut report.parameters, o, t, &checks.excitation);
+        // The separable fit's checks test the plant's model without a loop; where they
+        // find no model error, a closed loop that does not reproduce the log points to
+        // the loop the refinement simulates (its controller, its timing), not the plant.
+        let plant_model_error = checks.model_error();
+        widen_and_flag(
+            &mut report.parameters,
+            o,
+            t,
+            &checks.excitation,
+            plant_model_error,
+        );
         if let Some(ratio) = o.ratio_above(t.residual_ratio) {
-            checks.findings.push(Finding {
+            let seen = format!(
+                "the {} leaves {ratio:.2} times its own twin's output error on the log: \
+                 the refined closed loop does not reproduce it; every refined interval is \
+                 widened by that and flagged",
+                o.method
+            );
+            let (into, tail) = if plant_model_error {
+                (&mut checks.findings, "")
+            } else {
+                (
+                    &mut checks.notes,
+                    ". The separable fit's checks find no model error on the log, so the \
+                     loop the refinement simulates (its controller and timing) may not be \
+                     the one that wrote it",
+                )
+            };
+            into.push(Finding {
                 kind: CheckKind::Residual,
-                message: format!(
-                    "the {} leaves {ratio:.2} times its own twin's output error on the log: \
-                     the refined closed loop does not reproduce it; every refined interval \
-                     is widened by that and flagged",
-                    o.method
-                ),
+                message: seen + tail,
             });
         }
     }
@@ -88,13 +110,15 @@ pub fn apply(report: &mut FitReport, own: Result<OwnTwin, String>, t: &Threshold
 /// quadrature, and flag the parameters it leaves too uncertain (not those already flagged
 /// for too little excitation). Where the log's output error is above the twin's by more
 /// than [`Thresholds::residual_ratio`], the refined closed loop does not reproduce the log:
-/// every interval is widened by that ratio as well, and every parameter flagged for model
-/// error.
+/// every interval is widened by that ratio as well, and every parameter flagged, for model
+/// error where the separable fit's checks found it (`plant_model_error`), otherwise for
+/// method error (the loop the refinement simulates is not the log's).
 fn widen_and_flag(
     parameters: &mut [ParameterEstimate],
     own: &OwnTwin,
     t: &Thresholds,
     e: &LogExcitation,
+    plant_model_error: bool,
 ) {
     let above = own.ratio_above(t.residual_ratio);
     for (p, err) in parameters.iter_mut().zip(&own.error) {
@@ -102,13 +126,18 @@ fn widen_and_flag(
         let widened = flags::widened(before, *err) * above.unwrap_or(1.0);
         p.widen_to(widened);
         if let Some(ratio) = above {
+            let (kind, why) = if plant_model_error {
+                (FlagKind::ModelError, "model error")
+            } else {
+                (FlagKind::MethodError, "method error")
+            };
             let reason = format!(
-                "model error: the {} leaves {ratio:.2} times its own twin's output error on \
-                 the log, so the refined model does not reproduce it, and {} is the fit's \
-                 value, not the robot's",
+                "{why}: the {} leaves {ratio:.2} times its own twin's output error on the \
+                 log, so the refined model does not reproduce it, and {} is the fit's value, \
+                 not the robot's",
                 own.method, p.name
             );
-            let experiment = suggested_experiment(p, FlagKind::ModelError, e);
+            let experiment = suggested_experiment(p, kind, e);
             p.flag(reason, experiment);
             continue;
         }
@@ -188,7 +217,7 @@ mod tests {
             residual_ratio: Some(1.2),
         };
         let e = unit_excitation();
-        widen_and_flag(&mut p, &own, &Thresholds::default(), &e);
+        widen_and_flag(&mut p, &own, &Thresholds::default(), &e, true);
         assert!((p[0].std_error - 0.1f64.hypot(0.3)).abs() < 1e-15);
         assert!(p[0].determined, "{:?}", p[0].reason);
         assert!((p[1].std_error - 0.1f64.hypot(0.6)).abs() < 1e-15);
@@ -209,7 +238,7 @@ mod tests {
             ..own.clone()
         };
         assert_eq!(far.residual_ratio, Some(3.0));
-        widen_and_flag(&mut q, &far, &Thresholds::default(), &e);
+        widen_and_flag(&mut q, &far, &Thresholds::default(), &e, true);
         assert!((q[0].std_error - 3.0 * 0.1f64.hypot(0.3)).abs() < 1e-15);
         assert!((q[2].std_error - 0.3).abs() < 1e-15);
         assert!(q.iter().all(|p| !p.determined
@@ -217,6 +246,16 @@ mod tests {
                 .as_deref()
                 .unwrap()
                 .contains("leaves 3.00 times its own twin's")));
+        // The same where the separable fit's checks found no model error: flagged for the
+        // refinement's method, widened alike.
+        let mut r = unit_parameters();
+        widen_and_flag(&mut r, &far, &Thresholds::default(), &e, false);
+        assert!(r.iter().zip(&q).all(|(a, b)| a.std_error == b.std_error));
+        assert!(r.iter().all(|p| !p.determined
+            && p.reason
+                .as_deref()
+                .unwrap()
+                .starts_with("method error: the closed-loop refinement leaves 3.00 times")));
         assert_eq!(
             residual_ratio(([1.0, 1.0], [1.0, 1.0]), ([0.0, 1.0], [1.0, 1.0])),
             None
