@@ -92,8 +92,13 @@ pub(crate) fn checks_summary(report: &FitReport) -> String {
     if !c.model_error() {
         let _ = write!(
             s,
-            "\nno model error found (residual {} the fit's on the log's simulated twin{}; \
+            "\nno model error found ({}residual {} the fit's on the log's simulated twin{}; \
              the halves agree)",
+            if c.residual_of_separable {
+                "the separable start's "
+            } else {
+                ""
+            },
             match c.residual_ratio() {
                 Some(r) => format!("{:.2} / {:.2} times", r[0], r[1]),
                 None => "not compared with".to_owned(),
