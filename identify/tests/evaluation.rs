@@ -584,6 +584,7 @@ fn metrics_compute_as_defined_on_a_hand_made_case() {
                     Vec::new()
                 }),
                 twin: None,
+                halves_z: None,
             }),
         })
         .collect();
@@ -760,9 +761,12 @@ fn a_small_matrix_runs_end_to_end_and_renders() {
     let col = |name: &str| head.iter().position(|h| h == name).unwrap();
     let (method, twin, spread) = (col("method"), col("twin_error"), col("drive_spread"));
     let (se, stat) = (col("std_error"), col("statistical_error"));
+    let halves = col("halves_z");
     for r in &records {
         let number = |c: usize| r[c].parse::<f64>().unwrap();
         assert!(number(stat) <= number(se) * (1.0 + 1e-12), "{r:?}");
+        // Every fit's checks ran the halves: each row has its z-score.
+        assert!(number(halves).is_finite(), "{r:?}");
         if &r[method] == "separable" {
             assert!(
                 number(twin).is_finite() && number(spread).is_finite(),

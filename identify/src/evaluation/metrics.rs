@@ -85,6 +85,9 @@ pub struct FitOutcome {
     /// third twin's drive spread (0 where it did not run, `None` for a refinement); `None`
     /// where no twin widened this fit.
     pub twin: Option<Vec<(f64, Option<f64>)>>,
+    /// Per parameter (order of [`PARAM_NAMES`]), the halves' z-score
+    /// ([`crate::checks::flags::halves_z`]); `None` where the halves did not run.
+    pub halves_z: Option<Vec<f64>>,
 }
 
 /// One log of a class and what its fit returned.

@@ -372,7 +372,7 @@ pub fn csv(result: &MatrixResult) -> String {
         "class,method,robot,file,parameter,truth,estimate,std_error,ci95_low,ci95_high,covers,\
          relative_error,at_bound,flagged,reason,status,fit_seconds,rms1,rms2,rms_truth1,\
          rms_truth2,sigma_floor,model_error,statistical_error,uncorrected,twin_error,\
-         drive_spread\n",
+         drive_spread,halves_z\n",
     );
     let num = |x: f64| format!("{x:.9e}");
     for run in &result.runs {
@@ -387,7 +387,7 @@ pub fn csv(result: &MatrixResult) -> String {
             let fit = match &log.fit {
                 Ok(f) => f,
                 Err(why) => {
-                    let _ = writeln!(out, "{head},,,,,,,,,,,,{},,,,,,,,,,,", csv_field(why));
+                    let _ = writeln!(out, "{head},,,,,,,,,,,,{},,,,,,,,,,,,", csv_field(why));
                     continue;
                 }
             };
@@ -418,9 +418,14 @@ pub fn csv(result: &MatrixResult) -> String {
                     Some((e, s)) => (num(*e), s.map_or(String::new(), num)),
                     None => (String::new(), String::new()),
                 };
+                let halves = fit
+                    .halves_z
+                    .as_ref()
+                    .and_then(|z| z.get(k))
+                    .map_or(String::new(), |z| num(*z));
                 let _ = writeln!(
                     out,
-                    "{head},{},{truth},{},{},{},{},{inside},{rel},{},{},{},{},{:.4},{},{},{t1},{t2},{},{model_error},{},{},{},{}",
+                    "{head},{},{truth},{},{},{},{},{inside},{rel},{},{},{},{},{:.4},{},{},{t1},{t2},{},{model_error},{},{},{},{},{halves}",
                     p.name,
                     num(p.value),
                     num(p.std_error),

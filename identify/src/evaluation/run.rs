@@ -213,6 +213,7 @@ fn fit_outcome(
         refine_iterations: None,
         model_error: model_error_kinds(&report),
         twin: twin_errors(&report),
+        halves_z: halves_z(&report),
     };
     // A refinement's outcome: `identify` with the refinement asked for, as `scara identify
     // --refine` runs it (the separable fit, the refinement, the checks and the
@@ -226,6 +227,7 @@ fn fit_outcome(
                 .map(|Identification { report: r, .. }| FitOutcome {
                     model_error: model_error_kinds(&r),
                     twin: twin_errors(&r),
+                    halves_z: halves_z(&r),
                     status: r.status.name(),
                     refine_iterations: iterations(&r),
                     seconds,
@@ -280,6 +282,14 @@ fn model_error_kinds(report: &crate::report::FitReport) -> Option<Vec<String>> {
 }
 
 /// The twin's error and the drive spread per parameter, where the checks' twin ran.
+/// The halves' z-score per parameter, where the halves ran.
+fn halves_z(report: &crate::report::FitReport) -> Option<Vec<f64>> {
+    match report.checks.as_ref()?.halves.as_ref()? {
+        Ok(h) => Some(h.z.clone()),
+        Err(_) => None,
+    }
+}
+
 fn twin_errors(report: &crate::report::FitReport) -> Option<Vec<(f64, Option<f64>)>> {
     let checks = report.checks.as_ref()?;
     if let Some(own) = &checks.own_twin {
