@@ -94,11 +94,7 @@ pub(crate) fn checks_summary(report: &FitReport) -> String {
             s,
             "\nno model error found ({}residual {} the fit's on the log's simulated twin{}; \
              the halves agree)",
-            if c.residual_of_separable {
-                "the separable start's "
-            } else {
-                ""
-            },
+            c.residual_owner(),
             match c.residual_ratio() {
                 Some(r) => format!("{:.2} / {:.2} times", r[0], r[1]),
                 None => "not compared with".to_owned(),
@@ -369,12 +365,8 @@ fn checks_markdown(report: &FitReport) -> String {
     s += "\n| check | joint 1 | joint 2 |\n|---|---|---|\n";
     let _ = writeln!(
         s,
-        "| residual RMS{} (N·m) | {:.5} | {:.5} |",
-        if c.residual_of_separable {
-            " of the separable start"
-        } else {
-            ""
-        },
+        "| {}residual RMS (N·m) | {:.5} | {:.5} |",
+        c.residual_owner(),
         c.rms[0],
         c.rms[1]
     );

@@ -413,6 +413,17 @@ pub struct Checks {
 }
 
 impl Checks {
+    /// Whose residual the residual figures are, in words before "residual": "the
+    /// separable start's " for a refinement's checks ([`Checks::residual_of_separable`]),
+    /// otherwise nothing (the fit's own).
+    pub fn residual_owner(&self) -> &'static str {
+        if self.residual_of_separable {
+            "the separable start's "
+        } else {
+            ""
+        }
+    }
+
     /// Whether any check found model error.
     pub fn model_error(&self) -> bool {
         !self.findings.is_empty()
@@ -543,9 +554,11 @@ pub fn check(
     }
     // The log's residual where the twin's is taken: at the separable fit's values (for a
     // refinement, the separable estimate it started from; [`Checks::residual_of_separable`]).
-    let separable = (!same_method)
-        .then(|| disagreement::separable_start(report))
-        .flatten();
+    let separable = if same_method {
+        None
+    } else {
+        disagreement::separable_start(report)
+    };
     let at = separable.as_ref().unwrap_or(&report.estimate);
     let rms = data.residual_rms(at);
     let regimes = data.regime_shares(at);
@@ -766,11 +779,7 @@ pub fn check(
                      the log's simulated twin ({:.4} N·m; the log's noise alone leaves {:.4} \
                      N·m)",
                     i + 1,
-                    if checks.residual_of_separable {
-                        "the separable fit's "
-                    } else {
-                        ""
-                    },
+                    checks.residual_owner(),
                     checks.rms[i],
                     ratio[i],
                     tw.rms[i],

@@ -281,7 +281,6 @@ fn model_error_kinds(report: &crate::report::FitReport) -> Option<Vec<String>> {
     )
 }
 
-/// The twin's error and the drive spread per parameter, where the checks' twin ran.
 /// The halves' z-score per parameter, where the halves ran.
 fn halves_z(report: &crate::report::FitReport) -> Option<Vec<f64>> {
     match report.checks.as_ref()?.halves.as_ref()? {
@@ -290,6 +289,7 @@ fn halves_z(report: &crate::report::FitReport) -> Option<Vec<f64>> {
     }
 }
 
+/// The twin's error and the drive spread per parameter, where the checks' twin ran.
 fn twin_errors(report: &crate::report::FitReport) -> Option<Vec<(f64, Option<f64>)>> {
     let checks = report.checks.as_ref()?;
     if let Some(own) = &checks.own_twin {
