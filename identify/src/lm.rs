@@ -232,6 +232,8 @@ pub struct LevenbergMarquardt {
     normal: Option<Linearisation>,
     converged: bool,
     se_tol: Option<f64>,
+    /// [`Self::stopping_at_rejected_steps_within_noise`].
+    stop_at_rejected_within_noise: bool,
     /// Handed to the [`NumericProblem`] of [`minimise_with`], which computes them.
     standard_errors: Option<StandardErrors>,
 }
@@ -249,6 +251,10 @@ impl std::fmt::Debug for LevenbergMarquardt {
             .field("nu", &self.nu)
             .field("converged", &self.converged)
             .field("se_tol", &self.se_tol)
+            .field(
+                "stop_at_rejected_within_noise",
+                &self.stop_at_rejected_within_noise,
+            )
             .field("standard_errors", &self.standard_errors.is_some())
             .finish_non_exhaustive()
     }
@@ -265,6 +271,7 @@ impl LevenbergMarquardt {
             normal: None,
             converged: false,
             se_tol: None,
+            stop_at_rejected_within_noise: false,
             standard_errors: None,
         }
     }
@@ -277,6 +284,17 @@ impl LevenbergMarquardt {
     /// the relative cost decrease may never fall below `ftol`.
     pub fn with_standard_error_tolerance(mut self, tol: f64) -> Self {
         self.se_tol = Some(tol);
+        self
+    }
+
+    /// With [`Self::with_standard_error_tolerance`], also converge when the cost rejects
+    /// a step that small: no point within the noise of this one is seen to be better, the
+    /// trust region has shrunk below what the cost resolves (the linearised model may
+    /// still point further, from a Jacobian of differences that the roughness dominates),
+    /// and raising the damping further would only spend the remaining iterations on
+    /// rejected steps smaller still.
+    pub fn stopping_at_rejected_steps_within_noise(mut self) -> Self {
+        self.stop_at_rejected_within_noise = true;
         self
     }
 
@@ -394,16 +412,16 @@ where
                 }
             }
         }
+        let within_noise = self.se_tol.is_some_and(|t| match &lin.standard_errors {
+            Some(se) if se.len() == n => (0..n).all(|k| step[k].abs() <= t * se[k]),
+            _ => Self::step_within_noise(&step, a, cost, lin.residuals, t),
+        });
         if rho > 0.0 && cost_t.is_finite() {
             let small_step = step
                 .iter()
                 .zip(&u)
                 .all(|(d, x)| d.abs() <= self.xtol * (x.abs() + self.xtol));
             let small_gain = cost - cost_t <= self.ftol * cost;
-            let within_noise = self.se_tol.is_some_and(|t| match &lin.standard_errors {
-                Some(se) if se.len() == n => (0..n).all(|k| step[k].abs() <= t * se[k]),
-                _ => Self::step_within_noise(&step, a, cost, lin.residuals, t),
-            });
             self.converged = small_step || small_gain || within_noise;
             self.lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
             self.nu = 2.0;
@@ -412,8 +430,10 @@ where
         } else {
             self.lambda *= self.nu;
             self.nu *= 2.0;
-            // The damping has shrunk the step below what the differences resolve.
-            if self.lambda > 1e10 {
+            // The damping has shrunk the step below what the differences resolve, or the
+            // cost rejects a step within the noise
+            // ([`Self::stopping_at_rejected_steps_within_noise`]).
+            if self.lambda > 1e10 || (self.stop_at_rejected_within_noise && within_noise) {
                 self.converged = true;
             }
             state = state.param(u).cost(cost);
@@ -577,6 +597,66 @@ mod tests {
             .with_standard_errors(Arc::new(|_: &Columns, _: &[f64]| Some(vec![1e3, 1e3])));
         let m = minimise_with(&p, vec![2.0, 0.8], solver, 100, 1, &evaluations);
         assert!(m.converged && m.iterations == 1, "{m:?}");
+    }
+
+    /// `½ ‖u − 1‖²`, except that every point but `start` costs 0.01 more: a cost whose
+    /// roughness rejects every step from there, with standard errors `se`.
+    struct RoughAway {
+        start: Vec<f64>,
+        se: f64,
+    }
+    impl Operator for RoughAway {
+        type Param = Vec<f64>;
+        type Output = f64;
+        fn apply(&self, u: &Self::Param) -> Result<f64, Error> {
+            let smooth: f64 = u.iter().map(|x| 0.5 * (x - 1.0).powi(2)).sum();
+            Ok(smooth + if *u == self.start { 0.0 } else { 0.01 })
+        }
+    }
+    impl Jacobian for RoughAway {
+        type Param = Vec<f64>;
+        type Jacobian = Linearisation;
+        fn jacobian(&self, u: &Self::Param) -> Result<Linearisation, Error> {
+            Ok(Linearisation {
+                jtj: DMatrix::identity(2, 2),
+                jtr: DVector::from_iterator(2, u.iter().map(|x| x - 1.0)),
+                residuals: 2,
+                standard_errors: Some(vec![self.se; 2]),
+            })
+        }
+    }
+
+    #[test]
+    fn a_rejected_step_within_the_standard_errors_counts_as_converged() {
+        let start = vec![1.02, 0.98];
+        let solver = || {
+            LevenbergMarquardt::new(1e-15, 1e-12)
+                .with_standard_error_tolerance(0.2)
+                .stopping_at_rejected_steps_within_noise()
+        };
+        // The step to the minimum is 0.1 standard errors: its rejection ends the search
+        // at the start, where the damping alone would have spent every iteration.
+        let near = RoughAway {
+            start: start.clone(),
+            se: 0.2,
+        };
+        let m = minimise_operator(near, start.clone(), solver(), 5);
+        assert!(m.converged && m.iterations == 1 && m.u == start, "{m:?}");
+        // Two standard errors: rejected steps that large leave it unconverged.
+        let far = RoughAway {
+            start: start.clone(),
+            se: 0.01,
+        };
+        let m = minimise_operator(far, start.clone(), solver(), 3);
+        assert!(!m.converged && m.iterations == 3 && m.u == start, "{m:?}");
+        // Nor without being asked to.
+        let near = RoughAway {
+            start: start.clone(),
+            se: 0.2,
+        };
+        let plain = LevenbergMarquardt::new(1e-15, 1e-12).with_standard_error_tolerance(0.2);
+        let m = minimise_operator(near, start.clone(), plain, 5);
+        assert!(!m.converged && m.iterations == 5, "{m:?}");
     }
 
     /// A cost anyone can evaluate, with a Jacobian nobody can.

@@ -15,8 +15,9 @@
 //! covariance is a sandwich whose middle is an overlapping-batch-means estimate of the
 //! score's long-run covariance ([`RefineSettings::covariance_block`]), not `σ² (JᵀJ)⁻¹`.
 //! The search stops when its steps fall below a fraction of those (sandwich) standard
-//! errors ([`RefineSettings::step_tolerance`]): the closed loop with switching friction
-//! is rough in the parameters, and the cost's jitter hides the gains of smaller steps.
+//! errors ([`RefineSettings::step_tolerance`]), or the cost rejects a step that small:
+//! the closed loop with switching friction is rough in the parameters, and the cost's
+//! jitter hides the gains of smaller steps.
 //! (The white-noise standard errors `σ² (JᵀJ)⁻¹` are 3 to 30 times smaller than the
 //! sandwich's; measured in them, the rule asked for steps far below that jitter, and the
 //! search could spend its iterations on rejected steps.)
@@ -73,9 +74,9 @@ pub struct RefineSettings {
     pub tolerance: f64,
     /// The search also stops when a step moves every parameter by less than this many
     /// of its standard errors (the same batch-means sandwich as the reported ones, at the
-    /// point the step starts from): the closed loop's output is rough in the parameters,
-    /// so the cost does not resolve smaller steps, and they change nothing a statistic
-    /// can see.
+    /// point the step starts from), or the cost rejects a step that small: the closed
+    /// loop's output is rough in the parameters, so the cost does not resolve smaller
+    /// steps, and they change nothing a statistic can see.
     pub step_tolerance: f64,
     /// Threads for the simulations of the Jacobian.
     pub threads: usize,
@@ -486,6 +487,7 @@ pub fn refine(
         u0.clone(),
         lm::LevenbergMarquardt::new(settings.tolerance, 1e-6)
             .with_standard_error_tolerance(settings.step_tolerance)
+            .stopping_at_rejected_steps_within_noise()
             .with_standard_errors(standard_errors),
         settings.iterations,
         settings.threads,
