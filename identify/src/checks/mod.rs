@@ -640,11 +640,11 @@ pub fn check(
         // The values the correction is for: the fit's own, or for a refinement the
         // separable estimate it started from (the twin, written at the refined values, is
         // then fitted by the separable fit), whose corrected value the refinement is
-        // compared with ([`disagreement`]).
+        // compared with ([`disagreement`]): `separable`, which the residual figures took.
         let base: Option<Vec<f64>> = if same_method {
             Some(values.clone())
         } else {
-            disagreement::separable_start(report).map(|e| e.values().to_vec())
+            separable.as_ref().map(|e| e.values().to_vec())
         };
         let correction = base.filter(|_| settings.correct_bias).map(|base| {
             let start = within_bounds(
